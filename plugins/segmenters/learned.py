@@ -1,0 +1,195 @@
+"""``learned``: a small fully-convolutional residual network (torch, CPU inference).
+
+The shipped weights (``learned.pt`` next to this file) were trained on frames the pybullet rig
+renders; ``with: {weights: PATH}`` loads a model of your own, written by
+:func:`terraprobe.segmenter_training.train` (or :func:`save_weights`). torch is imported when
+the segmenter is built, never when the plugin package is imported.
+
+Weight file format (``torch.save`` of a plain dict, loaded with ``weights_only=True``)::
+
+    {"format": "terraprobe-segmenter", "version": 1, "arch": "tinyfcn-v1",
+     "arch_kwargs": {"in_channels": 4, "n_classes": 3, "width": 16},
+     "classes": ["none", "plants", "water"], "inputs": ["r", "g", "b", "depth"],
+     "depth_scale": 6.0, "size": [160, 120], "state_dict": {...}, "meta": {...}}
+
+``size`` is the (width, height) the network works at: a frame is resized to it (the scale
+the network was trained at), and the logits are resized back to the frame's size.
+"""
+
+from __future__ import annotations
+
+import os
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from terraprobe.plugins.segmenters.common import SegmenterError, check_frame, normalised_depth
+from terraprobe.plugins_api import Segmenter
+from terraprobe.types import SEMANTIC_CLASSES, RGBDFrame, Segmentation
+
+FORMAT = "terraprobe-segmenter"
+VERSION = 1
+SHIPPED_WEIGHTS = "learned.pt"
+
+
+def shipped_weights_path() -> Path:
+    """Path of the weights shipped in the package."""
+    return Path(str(resources.files("terraprobe.plugins.segmenters").joinpath(SHIPPED_WEIGHTS)))
+
+
+class LearnedParams(BaseModel):
+    """Parameters of the ``learned`` segmenter."""
+
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+    #: A weights file of your own (absolute, or relative to the working directory, or to the
+    #: mission file's folder when the runner passes it in ``context.extras["mission_dir"]``);
+    #: ``null`` uses the shipped weights.
+    weights: Annotated[str, Field(min_length=1, max_length=4096)] | None = None
+    #: (width, height) the network runs at; ``null`` takes the size stored in the weights file.
+    size: Annotated[list[Annotated[int, Field(ge=16, le=4096)]], Field(min_length=2, max_length=2)] | None = None
+    #: If set, ``torch.set_num_threads(threads)`` when the segmenter is built (a process-wide
+    #: setting); ``null`` leaves torch's thread count as the caller set it.
+    threads: Annotated[int, Field(ge=1, le=256)] | None = None
+
+
+def _resolve(path: str, context: Any) -> Path:
+    p = Path(os.path.expanduser(path))
+    if p.is_absolute() or p.exists():
+        return p
+    extras = getattr(context, "extras", None) or {}
+    base = extras.get("mission_dir")
+    if base is not None and (Path(base) / p).exists():
+        return Path(base) / p
+    return p
+
+
+def load_weights(path: str | os.PathLike, name: str = "learned") -> dict:
+    """Read and check a weights file; raise :class:`SegmenterError` naming the file otherwise."""
+    import torch
+
+    path = Path(path)
+    if not path.is_file():
+        raise SegmenterError(name, "loading weights", f"weights file {str(path)!r} does not exist")
+    try:
+        ckpt = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:
+        raise SegmenterError(
+            name, "loading weights", f"{str(path)!r} is not a readable torch weights file ({type(exc).__name__}: {exc})"
+        ) from None
+    if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
+        raise SegmenterError(
+            name, "loading weights",
+            f"{str(path)!r} is not a terraprobe segmenter weights file (expected format {FORMAT!r}; "
+            "write one with terraprobe.segmenter_training.train or save_weights)",
+        )
+    if ckpt.get("version") != VERSION:
+        raise SegmenterError(name, "loading weights", f"{str(path)!r} has format version {ckpt.get('version')!r}, expected {VERSION}")
+    for key in ("arch", "arch_kwargs", "classes", "inputs", "state_dict"):
+        if key not in ckpt:
+            raise SegmenterError(name, "loading weights", f"{str(path)!r} lacks the key {key!r}")
+    return ckpt
+
+
+def save_weights(path: str | os.PathLike, model: Any, *, classes=SEMANTIC_CLASSES, inputs=("r", "g", "b", "depth"),
+                 depth_scale: float = 6.0, size: tuple[int, int] = (160, 120), meta: dict | None = None,
+                 half: bool = True) -> Path:
+    """Write ``model`` (a :class:`TinyFCN`) in the format :class:`LearnedSegmenter` loads.
+
+    ``half`` stores float tensors as float16 (half the file size; loaded back as float32).
+    """
+    import torch
+
+    from terraprobe.plugins.segmenters._net import ARCH
+
+    state = {}
+    for k, v in model.state_dict().items():
+        v = v.detach().cpu()
+        state[k] = v.half() if (half and v.is_floating_point()) else v
+    ckpt = {
+        "format": FORMAT, "version": VERSION, "arch": ARCH,
+        "arch_kwargs": {"in_channels": model.in_channels, "n_classes": model.n_classes, "width": model.width},
+        "classes": list(classes), "inputs": list(inputs), "depth_scale": float(depth_scale),
+        "size": [int(size[0]), int(size[1])], "state_dict": state, "meta": dict(meta or {}),
+    }
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save(ckpt, path)
+    return path
+
+
+class LearnedSegmenter(Segmenter):
+    """Runs the network on RGB (+ normalised depth) and takes the arg-max class per pixel."""
+
+    name = "learned"
+    Params = LearnedParams
+
+    def __init__(self, params: "LearnedParams | dict | None" = None, context: Any = None):
+        try:
+            import torch
+        except ImportError as exc:  # pragma: no cover - depends on the install
+            raise SegmenterError(self.name, "construction", "needs torch: pip install 'terraprobe[learned]'") from exc
+        from terraprobe.plugins.segmenters import _net
+
+        self._torch = torch
+        self.params = params if isinstance(params, LearnedParams) else LearnedParams(**(params or {}))
+        p = self.params
+        if p.threads is not None:
+            torch.set_num_threads(p.threads)
+        path = _resolve(p.weights, context) if p.weights is not None else shipped_weights_path()
+        if p.weights is None and not path.is_file():
+            raise SegmenterError(self.name, "loading weights", f"the shipped weights {str(path)!r} are missing from the install")
+        ckpt = load_weights(path, self.name)
+        self.weights_path = path
+        self.meta = dict(ckpt.get("meta", {}))
+        inputs = list(ckpt["inputs"])
+        if inputs not in (["r", "g", "b"], ["r", "g", "b", "depth"]):
+            raise SegmenterError(self.name, "loading weights", f"{str(path)!r}: unsupported inputs {inputs}")
+        self._use_depth = "depth" in inputs
+        self._depth_scale = float(ckpt.get("depth_scale", 6.0))
+        self.model_classes = tuple(ckpt["classes"])
+        try:
+            model = _net.build(ckpt["arch"], **ckpt["arch_kwargs"])
+            model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in ckpt["state_dict"].items()})
+        except Exception as exc:
+            raise SegmenterError(
+                self.name, "loading weights", f"{str(path)!r} does not fit the network ({type(exc).__name__}: {exc})"
+            ) from None
+        if model.in_channels != len(inputs) or model.n_classes != len(self.model_classes):
+            raise SegmenterError(self.name, "loading weights", f"{str(path)!r}: inputs/classes do not match the network's")
+        self._model = _net.fuse_bn(model).eval()
+        size = p.size if p.size is not None else ckpt.get("size")
+        self.size = (int(size[0]), int(size[1])) if size is not None else None
+        self.classes = SEMANTIC_CLASSES
+        lut = np.zeros(len(self.model_classes), dtype=np.uint8)
+        for i, c in enumerate(self.model_classes):
+            lut[i] = SEMANTIC_CLASSES.index(c) if c in SEMANTIC_CLASSES else 0
+        self._lut = lut
+
+    def logits(self, frame: RGBDFrame):
+        """(1, n_classes, H, W) float32 torch logits over ``model_classes``."""
+        torch = self._torch
+        import torch.nn.functional as F
+
+        h, w = check_frame(self.name, frame)
+        x = torch.from_numpy(np.ascontiguousarray(frame.rgb)).permute(2, 0, 1).unsqueeze(0).float().mul_(1 / 255.0)
+        if self._use_depth:
+            d = frame.depth if frame.depth is not None else np.zeros((h, w), np.float32)
+            if np.shape(d) != (h, w):
+                raise SegmenterError(self.name, "segment", f"depth shape {np.shape(d)} differs from the image {(h, w)}")
+            dn = torch.from_numpy(normalised_depth(d, self._depth_scale))[None, None]
+            x = torch.cat([x, dn], 1)
+        with torch.inference_mode():
+            if self.size is not None and (w, h) != self.size:
+                x = F.interpolate(x, size=(self.size[1], self.size[0]), mode="bilinear", align_corners=False, antialias=True)
+            out = self._model(x)
+            if out.shape[-2:] != (h, w):
+                out = F.interpolate(out, size=(h, w), mode="bilinear", align_corners=False)
+        return out
+
+    def segment(self, frame: RGBDFrame) -> Segmentation:
+        idx = self.logits(frame)[0].argmax(0).numpy().astype(np.uint8)
+        return Segmentation(labels=self._lut[idx], classes=self.classes)

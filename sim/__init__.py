@@ -1,0 +1,1 @@
+"""terraprobe package (see DESIGN section 1)."""

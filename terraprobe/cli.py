@@ -1,0 +1,186 @@
+"""The ``terraprobe`` command line (DESIGN section 5, a contract).
+
+Exit status: 0 success (goal reached), 1 the mission ended otherwise, 2 the mission file or the
+command line is invalid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from terraprobe import __version__
+from terraprobe.errors import MissionError
+
+EXIT_OK, EXIT_MISSION, EXIT_INVALID = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with exit status 2 and the usage line on errors (as argparse does), no traceback."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="terraprobe",
+        description="Safe legged-robot navigation with terrain probing (Haddeler et al. 2022).",
+    )
+    parser.add_argument("--version", action="version", version=f"terraprobe {__version__}")
+    sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
+
+    run = sub.add_parser("run", help="run a mission", description="Run a mission against its rig; writes report.json and map.png (and mission.rrd with --record).")
+    run.add_argument("mission", metavar="MISSION", help="a mission file or the name of a bundled mission")
+    run.add_argument("--out", default=None, help="output folder (default: out/<mission name>)")
+    run.add_argument("--record", action="store_true", help="also write a rerun recording, DIR/mission.rrd")
+    run.add_argument("--tree", default=None, help="use this registered tree instead of the mission's")
+    run.add_argument("--seed", type=int, default=None, help="override the mission's seed")
+    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one mission key, e.g. terrain.resolution=0.1 (repeatable)")
+    run.add_argument("--quiet", action="store_true", help="no live progress")
+
+    val = sub.add_parser("validate", help="validate mission files", description="Validate mission files: prints 'ok' per good file, every problem as FILE:LINE: key.path: message; exit 2 if any is bad.")
+    val.add_argument("missions", nargs="+", metavar="MISSION")
+    val.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one key before validating (repeatable)")
+
+    plug = sub.add_parser("plugins", help="list registered components", description="List every registered component: kind, name, providing distribution; and plugins that failed to load.")
+    plug.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+    tree = sub.add_parser("tree", help="show a mission's behaviour tree", description="Show the mission's behaviour tree as text, or as Graphviz dot with --dot.")
+    tree.add_argument("mission", metavar="MISSION")
+    tree.add_argument("--dot", action="store_true", help="print Graphviz dot")
+    tree.add_argument("--tree", default=None, help="show this registered tree instead of the mission's")
+
+    bench = sub.add_parser("bench", help="benchmarks", description="Benchmarks: 'perf' (speed figures), 'missions' (success, falls, probes).")
+    bsub = bench.add_subparsers(dest="bench_verb", required=True, metavar="SUITE")
+    perf = bsub.add_parser("perf", help="performance figures, one JSON object", description="Performance figures (medians over repeated runs) as one JSON object.")
+    perf.add_argument("--json", action="store_true", help="print only the JSON object (default prints it too)")
+    perf.add_argument("--only", default=None, help="comma-separated suites: terrain,plan,segment,sim,mission")
+    perf.add_argument("--repeats", type=int, default=None, help="repeats per figure (default: each suite's own)")
+    bm = bsub.add_parser("missions", help="run bundled missions and tabulate outcomes", description="Run missions (default: every bundled one) and report success, falls, probes, time.")
+    bm.add_argument("missions", nargs="*", metavar="MISSION")
+    bm.add_argument("--tree", default=None, help="run every mission with this registered tree")
+    bm.add_argument("--json", action="store_true", help="print JSON")
+    bm.add_argument("--out", default="out/bench-missions", help="folder for the per-mission outputs")
+
+    train = sub.add_parser("train-segmenter", help="train the learned segmenter on rendered frames", description="Render frames with the pybullet rig and train the learned segmenter; writes its weights.")
+    train.add_argument("--out", required=True, help="weights file to write (.pt)")
+    train.add_argument("--frames", type=int, default=400, help="rendered training frames")
+    train.add_argument("--epochs", type=int, default=6, help="training epochs")
+    train.add_argument("--seed", type=int, default=0, help="seed for scenes, views and the network")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    handler = {
+        "run": _cmd_run,
+        "validate": _cmd_validate,
+        "plugins": _cmd_plugins,
+        "tree": _cmd_tree,
+        "bench": _cmd_bench,
+        "train-segmenter": _cmd_train,
+    }[args.verb]
+    try:
+        return handler(args)
+    except MissionError as exc:
+        for problem in exc.problems:
+            print(problem, file=sys.stderr)
+        return EXIT_INVALID
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_MISSION
+
+
+def _registry():
+    from terraprobe.plugin_manager import load_registry
+
+    registry = load_registry()
+    for problem in registry.problems:
+        print(f"warning: {problem}", file=sys.stderr)
+    return registry
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from terraprobe.loader import load_mission
+
+    registry = _registry()
+    status = EXIT_OK
+    for name in args.missions:
+        try:
+            load_mission(name, args.overrides, registry)
+        except MissionError as exc:
+            status = EXIT_INVALID
+            for problem in exc.problems:
+                print(problem)
+            continue
+        print(f"{name}: ok")
+    return status
+
+
+def _cmd_plugins(args: argparse.Namespace) -> int:
+    from terraprobe.plugin_manager import load_registry
+
+    registry = load_registry()
+    rows = [(c.kind, c.name, c.distribution, c.plugin) for c in registry.all()]
+    if args.json:
+        print(json.dumps({
+            "components": [dict(zip(("kind", "name", "distribution", "plugin"), r)) for r in rows],
+            "problems": [str(p) for p in registry.problems],
+        }, indent=2))
+    else:
+        widths = [max(len(str(r[i])) for r in rows + [("kind", "name", "distribution", "plugin")]) for i in range(4)]
+        for row in [("kind", "name", "distribution", "plugin")] + rows:
+            print("  ".join(str(v).ljust(w) for v, w in zip(row, widths)).rstrip())
+        for problem in registry.problems:
+            print(f"failed: {problem}")
+    return EXIT_OK
+
+
+def _cmd_tree(args: argparse.Namespace) -> int:
+    from terraprobe.loader import load_mission
+    from terraprobe.plugins_api import PluginContext
+    from terraprobe.trees import build_tree
+    import py_trees
+
+    registry = _registry()
+    overrides = [f"tree={args.tree}"] if args.tree else []
+    loaded = load_mission(args.mission, overrides, registry)
+    root = build_tree(loaded.mission.tree, registry, PluginContext(mission=loaded.mission, seed=loaded.mission.seed))
+    if args.dot:
+        print(py_trees.display.dot_tree(root).to_string())
+    else:
+        print(py_trees.display.ascii_tree(root))
+    return EXIT_OK
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    if args.bench_verb == "perf":
+        from terraprobe.bench import perf
+
+        only = [s.strip() for s in args.only.split(",")] if args.only else None
+        progress = None if args.json else (lambda msg: print(msg, file=sys.stderr))
+        figures = perf(only, args.repeats, progress)
+        print(json.dumps(figures, indent=None if args.json else 2, sort_keys=False))
+        return EXIT_OK
+    from terraprobe.bench_missions import run_missions
+
+    return run_missions(args)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from terraprobe.runner import run_from_cli
+
+    return run_from_cli(args)
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from terraprobe.segmenter_training import train
+
+    metrics = train(args.out, n_frames=args.frames, epochs=args.epochs, seed=args.seed, progress=lambda msg: print(msg, flush=True))
+    print(json.dumps(metrics, indent=2))
+    return EXIT_OK
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

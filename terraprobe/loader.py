@@ -1,0 +1,363 @@
+"""Loading and validating mission files: every problem as ``FILE:LINE: key.path: message``.
+
+Validation runs in layers and collects every problem it can before giving up: safe YAML
+(:mod:`terraprobe.yaml_safe`), ``--set`` overrides, the schema (:mod:`terraprobe.schema`), checks
+across keys (unique patch names, everything inside the bounds), then the registry: plugin names,
+each plugin's own ``with:`` parameters, and the tree.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import importlib.resources
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import pydantic
+
+from terraprobe.errors import MissionError
+from terraprobe.schema import Mission
+from terraprobe.yaml_safe import Loc, YamlProblem, load_yaml
+
+if TYPE_CHECKING:
+    from terraprobe.plugin_manager import Registry
+
+PLUGIN_KINDS = ("segmenter", "path_planner", "probe_planner", "force_sensor", "rig")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One validation problem: where (source file or ``--set`` argument, line, key path), what."""
+
+    source: str
+    line: int
+    path: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.source}:{self.line}: {self.path or '(document)'}: {self.message}"
+
+
+@dataclass
+class Locator:
+    """Maps key paths to ``(source, line)``: the mission file's lines and the ``--set`` arguments."""
+
+    source: str
+    lines: dict[Loc, int] = field(default_factory=dict)
+    overrides: dict[Loc, str] = field(default_factory=dict)
+
+    def where(self, loc: Sequence[str | int]) -> tuple[str, int]:
+        loc = tuple(loc)
+        for n in range(len(loc), -1, -1):
+            if loc[:n] in self.overrides:
+                return self.overrides[loc[:n]], 1
+        for n in range(len(loc), -1, -1):
+            if loc[:n] in self.lines:
+                return self.source, self.lines[loc[:n]]
+        return self.source, 1
+
+    def problem(self, loc: Sequence[str | int], message: str) -> Problem:
+        source, line = self.where(loc)
+        return Problem(source, line, dotted(loc), message)
+
+
+def dotted(loc: Sequence[str | int]) -> str:
+    """('world', 'patches', 0, 'name') -> 'world.patches[0].name'."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+@dataclass
+class LoadedMission:
+    """A validated mission plus where it came from."""
+
+    mission: Mission
+    source: str
+    data: dict[str, Any]
+    locator: Locator
+
+
+# --------------------------------------------------------------------------- finding missions
+def bundled_missions() -> dict[str, Path]:
+    """Bundled mission name -> file (the ``terraprobe.missions`` package data)."""
+    root = importlib.resources.files("terraprobe.missions")
+    found: dict[str, Path] = {}
+    for entry in root.iterdir():
+        if entry.name.endswith(".yaml"):
+            found[entry.name[: -len(".yaml")]] = Path(str(entry))
+    return dict(sorted(found.items()))
+
+
+def find_mission(name_or_path: str | Path) -> Path:
+    """A path as given when it exists, else the bundled mission of that name."""
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    bundled = bundled_missions()
+    if str(name_or_path) in bundled:
+        return bundled[str(name_or_path)]
+    close = difflib.get_close_matches(str(name_or_path), list(bundled), n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    raise MissionError(
+        [Problem(str(name_or_path), 0, "", f"no such file or bundled mission{hint}; bundled: {', '.join(bundled)}")]
+    )
+
+
+# --------------------------------------------------------------------------- overrides
+def apply_overrides(data: dict[str, Any], overrides: Iterable[str], locator: Locator) -> list[Problem]:
+    """Apply ``KEY=VALUE`` overrides in place (VALUE is YAML: ``0.1``, ``[1, 2]``, ``soft``)."""
+    problems: list[Problem] = []
+    for raw in overrides:
+        label = f"--set {raw}"
+        key, sep, value_text = raw.partition("=")
+        if not sep or not key.strip():
+            problems.append(Problem(label, 1, "", "expected KEY=VALUE, e.g. terrain.resolution=0.1"))
+            continue
+        try:
+            value = load_yaml(value_text).data if value_text.strip() else ""
+        except YamlProblem as exc:
+            problems.append(Problem(label, 1, key, f"value is not valid YAML: {exc.message}"))
+            continue
+        parts: list[str | int] = []
+        target: Any = data
+        ok = True
+        pieces = key.strip().split(".")
+        for i, piece in enumerate(pieces):
+            last = i == len(pieces) - 1
+            if isinstance(target, list):
+                if not piece.lstrip("-").isdigit() or not -len(target) <= int(piece) < len(target):
+                    problems.append(Problem(label, 1, dotted(parts), f"expected a list index below {len(target)}, found {piece!r}"))
+                    ok = False
+                    break
+                index = int(piece) % len(target)
+                parts.append(index)
+                if last:
+                    target[index] = value
+                else:
+                    target = target[index]
+            elif isinstance(target, dict):
+                if not piece:
+                    problems.append(Problem(label, 1, dotted(parts), "empty key in the path"))
+                    ok = False
+                    break
+                parts.append(piece)
+                if last:
+                    target[piece] = value
+                else:
+                    target = target.setdefault(piece, {})
+            else:
+                problems.append(Problem(label, 1, dotted(parts), f"{dotted(parts)} is a {type(target).__name__}, not a mapping"))
+                ok = False
+                break
+        if ok:
+            locator.overrides[tuple(parts)] = label
+    return problems
+
+
+# --------------------------------------------------------------------------- schema errors
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _known_keys(model: type[pydantic.BaseModel] | None) -> list[str]:
+    if model is None:
+        return []
+    return [f.alias or name for name, f in model.model_fields.items()]
+
+
+def _model_at(loc: Sequence[str | int], root: type[pydantic.BaseModel] = Mission) -> type[pydantic.BaseModel] | None:
+    """The pydantic model that validates the mapping at ``loc`` below ``root`` (for 'did you mean')."""
+    model: Any = root
+    for part in loc:
+        if isinstance(part, int) or model is None:
+            continue
+        fields = {f.alias or n: f for n, f in model.model_fields.items()}
+        if part not in fields:
+            return None
+        model = _unwrap_model(fields[part].annotation)
+    return model if isinstance(model, type) and issubclass(model, pydantic.BaseModel) else None
+
+
+def _unwrap_model(annotation: Any) -> Any:
+    if isinstance(annotation, type) and issubclass(annotation, pydantic.BaseModel):
+        return annotation
+    for arg in getattr(annotation, "__args__", ()) or ():
+        found = _unwrap_model(arg)
+        if found is not None:
+            return found
+    metadata_origin = getattr(annotation, "__origin__", None)
+    if metadata_origin is not None:
+        return _unwrap_model(metadata_origin)
+    return None
+
+
+def pydantic_problems(
+    exc: pydantic.ValidationError,
+    locator: Locator,
+    prefix: Loc = (),
+    model: type[pydantic.BaseModel] | None = None,
+) -> list[Problem]:
+    """Translate a pydantic error into problems 'key.path: expected ..., found ...'."""
+    problems: list[Problem] = []
+    seen: set[tuple[Loc, str]] = set()
+    for err in exc.errors(include_url=False):
+        # pydantic adds union member names (e.g. 'str', 'dict[str,any]') into the loc; drop them
+        loc = tuple(p for p in err["loc"] if isinstance(p, int) or not _is_type_tag(p))
+        kind = err["type"]
+        if kind == "extra_forbidden":
+            key = loc[-1] if loc else "?"
+            parent = loc[:-1]
+            known = _known_keys(_model_at(parent, model or Mission))
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            message = f"unknown key {str(key)!r}{hint}; expected one of: {', '.join(known) or '(no keys)'}"
+        elif kind == "missing":
+            message = "required key is missing"
+        else:
+            msg = err["msg"]
+            if msg.startswith("Value error, "):
+                msg = msg[len("Value error, "):]
+                message = f"{msg}"
+            elif msg.startswith("Input should be "):
+                message = f"expected {msg[len('Input should be '):]}, found {_describe(err.get('input'))}"
+            else:
+                message = f"expected: {msg[0].lower() + msg[1:]}; found {_describe(err.get('input'))}"
+        full = prefix + loc
+        if (full, message) in seen:
+            continue
+        seen.add((full, message))
+        problems.append(locator.problem(full, message))
+    return problems
+
+
+def _is_type_tag(part: Any) -> bool:
+    return isinstance(part, str) and (
+        part in ("str", "int", "float", "bool", "list", "dict", "none")
+        or part.startswith(("dict[", "list[", "function-", "literal[", "constrained-", "tuple["))
+    )
+
+
+# --------------------------------------------------------------------------- cross-key checks
+def cross_checks(mission: Mission, locator: Locator) -> list[Problem]:
+    """Checks that span keys: unique patch names, areas inside the bounds, known classes."""
+    problems: list[Problem] = []
+    world = mission.world
+    seen: dict[str, int] = {}
+    for i, patch in enumerate(world.patches):
+        if patch.name in seen:
+            problems.append(locator.problem(("world", "patches", i, "name"), f"duplicate patch name {patch.name!r} (first at world.patches[{seen[patch.name]}])"))
+        seen.setdefault(patch.name, i)
+        if world.outside(patch.area):
+            problems.append(locator.problem(("world", "patches", i, "area"), f"expected an area inside the bounds {world.bounds}, found one spanning {list(patch.area.bounds())}"))
+    for i, relief in enumerate(world.relief):
+        if world.outside(relief.area):
+            problems.append(locator.problem(("world", "relief", i, "area"), f"expected an area inside the bounds {world.bounds}, found one spanning {list(relief.area.bounds())}"))
+    x0, y0, x1, y1 = world.bounds
+    sx, sy = mission.robot.start[:2]
+    if not (x0 <= sx <= x1 and y0 <= sy <= y1):
+        problems.append(locator.problem(("robot", "start"), f"expected a start inside the bounds {world.bounds}, found {mission.robot.start[:2]}"))
+    gx, gy = mission.goal.position
+    if not (x0 <= gx <= x1 and y0 <= gy <= y1):
+        problems.append(locator.problem(("goal", "position"), f"expected a goal inside the bounds {world.bounds}, found {mission.goal.position}"))
+    from terraprobe.types import SEMANTIC_CLASSES
+
+    classes = [c for c in SEMANTIC_CLASSES if c != "none"]
+    for name in mission.terrain.semantic_traversability:
+        if name not in classes:
+            close = difflib.get_close_matches(name, classes, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            problems.append(locator.problem(("terrain", "semantic_traversability", name), f"unknown class {name!r}{hint}; expected one of: {', '.join(classes)}"))
+    for i, name in enumerate(mission.probing.questionable):
+        if name not in mission.terrain.semantic_traversability:
+            problems.append(locator.problem(("probing", "questionable", i), f"class {name!r} has no terrain.semantic_traversability score"))
+    return problems
+
+
+# --------------------------------------------------------------------------- registry checks
+def plugin_problems(mission: Mission, registry: "Registry", locator: Locator) -> list[Problem]:
+    """Each ``plugins.<kind>.use`` names a registered plugin; its ``with:`` passes its Params."""
+    from terraprobe.components import validate_params
+    from terraprobe.plugin_manager import unknown_name_message
+
+    problems: list[Problem] = []
+    for kind in PLUGIN_KINDS:
+        ref = mission.plugin(kind)
+        if ref.use not in registry.components[kind]:
+            problems.append(locator.problem(("plugins", kind, "use"), unknown_name_message(ref.use, registry.names(kind))))
+            continue
+        component = registry.components[kind][ref.use]
+        problems.extend(validate_params(component, ref.with_, locator, ("plugins", kind, "with"))[1])
+    return problems
+
+
+def tree_problems(mission: Mission, registry: "Registry", locator: Locator) -> list[Problem]:
+    from terraprobe.trees import validate_tree
+
+    return validate_tree(mission.tree, registry, locator, ("tree",))
+
+
+# --------------------------------------------------------------------------- entry points
+def load_mission(
+    name_or_path: str | Path,
+    overrides: Sequence[str] = (),
+    registry: "Registry | None" = None,
+) -> LoadedMission:
+    """Load, override and validate a mission; raise :class:`MissionError` with every problem.
+
+    With ``registry`` given, plugin names, plugin parameters and the tree are checked as well.
+    """
+    path = find_mission(name_or_path)
+    source = str(name_or_path) if Path(name_or_path).is_file() else str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MissionError([Problem(source, 0, "", f"cannot read the file: {exc}")]) from None
+    return load_mission_text(text, source, overrides, registry)
+
+
+def load_mission_text(
+    text: str,
+    source: str = "<string>",
+    overrides: Sequence[str] = (),
+    registry: "Registry | None" = None,
+) -> LoadedMission:
+    """:func:`load_mission` for text already in memory; ``source`` names it in errors."""
+    try:
+        doc = load_yaml(text)
+    except YamlProblem as exc:
+        raise MissionError([Problem(source, exc.line, "", exc.message)]) from None
+    locator = Locator(source, doc.lines)
+    if not isinstance(doc.data, dict):
+        raise MissionError([locator.problem((), f"expected a mapping of mission keys, found {type(doc.data).__name__}: {_describe(doc.data)}")])
+    bad_keys = [k for k in doc.data if not isinstance(k, str)]
+    if bad_keys:
+        raise MissionError([locator.problem((), f"expected string keys, found {_describe(bad_keys[0])}")])
+    data = copy.deepcopy(doc.data)
+    problems = apply_overrides(data, overrides, locator)
+    if problems:
+        raise MissionError(problems)
+    if data.get("terraprobe") != 1:
+        found = data.get("terraprobe", "nothing")
+        raise MissionError([locator.problem(("terraprobe",), f"expected schema version 1 (terraprobe: 1), found {_describe(found)}")])
+    try:
+        mission = Mission.model_validate(data)
+    except pydantic.ValidationError as exc:
+        raise MissionError(pydantic_problems(exc, locator)) from None
+    except RecursionError:
+        raise MissionError([locator.problem((), "document too deeply nested; refused")]) from None
+    problems = cross_checks(mission, locator)
+    if registry is not None:
+        problems += plugin_problems(mission, registry, locator)
+        problems += tree_problems(mission, registry, locator)
+    if problems:
+        raise MissionError(problems)
+    return LoadedMission(mission, source, data, locator)

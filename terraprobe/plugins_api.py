@@ -1,0 +1,100 @@
+"""What a plugin's factories receive and what the components they build must provide.
+
+The abstract classes here are the protocol the core calls. Subclassing them is the easiest way
+to satisfy it, but any object with the same methods works.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from terraprobe.types import ForceSample, Path, RGBDFrame, Segmentation
+
+if TYPE_CHECKING:
+    from terraprobe.rig import Rig
+    from terraprobe.schema import Mission
+    from terraprobe.terrain import Costmap
+
+
+@dataclass
+class PluginContext:
+    """Everything a factory may need besides its own parameters.
+
+    ``rng`` is seeded from the mission's seed, so every random choice a plugin makes is
+    reproducible. ``rig`` is None while a mission is only validated. ``clock`` returns mission time
+    (s). ``services`` holds the live mission components behaviours call (the terrain mapper,
+    planners, sensor; see :class:`terraprobe.services.MissionServices`), None outside a run.
+    """
+
+    mission: "Mission"
+    seed: int = 0
+    rig: "Rig | None" = None
+    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
+    clock: Callable[[], float] = field(default=lambda: 0.0)
+    services: Any = None
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+class Segmenter(ABC):
+    """Labels every pixel of a frame with a class index into ``classes``."""
+
+    classes: tuple[str, ...]
+
+    @abstractmethod
+    def segment(self, frame: RGBDFrame) -> Segmentation:
+        """Return a label image of the frame's size (uint8 indices into ``self.classes``)."""
+
+
+class PathPlanner(ABC):
+    """Plans over a costmap; raises :class:`terraprobe.errors.NoPathError` when walled in."""
+
+    @abstractmethod
+    def plan(
+        self, costmap: "Costmap", start: tuple[float, float], goal: tuple[float, float]
+    ) -> Path:
+        """A path from ``start`` to ``goal`` (map frame, m) that never enters a lethal cell."""
+
+
+@dataclass(frozen=True)
+class ProbeTarget:
+    """Where to press the probe (``point``, map frame m) and where to stand to do it."""
+
+    point: tuple[float, float]
+    stand: tuple[float, float]  # m, base position from which ``point`` lies in reach
+    distance: float  # m, from the robot's current position to ``stand``
+
+
+class ProbePlanner(ABC):
+    """Chooses a probe point for a questionable region (paper 5.3)."""
+
+    @abstractmethod
+    def plan(
+        self,
+        region_cells: np.ndarray,
+        robot: tuple[float, float],
+        reach: tuple[float, float],
+        costmap: "Costmap",
+    ) -> ProbeTarget:
+        """``region_cells``: (N, 2) cell centres of the region (m). ``reach``: the arm's band of
+        horizontal distances from the base (m). Raise NoProbePointError when none fits."""
+
+
+class ForceSensor(ABC):
+    """A stream of stamped normal-force samples from the probe tip."""
+
+    @abstractmethod
+    def start(self, now: float) -> None:
+        """Begin a measurement at mission time ``now`` (s); forget earlier samples."""
+
+    @abstractmethod
+    def poll(self, now: float) -> list[ForceSample]:
+        """The samples taken since the last poll, up to ``now`` (s)."""
+
+    @abstractmethod
+    def stop(self) -> None:
+        """End the measurement."""

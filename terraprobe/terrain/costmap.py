@@ -1,0 +1,44 @@
+"""The planners' view of the traversability map.
+
+``cost`` is the per-metre cost of crossing a cell: 1 on fully traversable ground, growing as
+traversability falls (:func:`cost_from_traversability`), ``inf`` on lethal cells (traversability
+at or below ``lethal_below``, inflated by the robot's footprint). Unobserved cells are *not* free:
+the planner may route through them at ``unknown_cost`` (the camera sees them before the robot gets
+there), but the runner's safety check never lets the footprint enter one (DESIGN section 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from terraprobe.terrain.grid import GridGeometry
+
+
+@dataclass
+class Costmap:
+    """Per-cell cost (1/m multiplier, ``inf`` = lethal) plus the masks it was made from."""
+
+    geometry: GridGeometry
+    cost: np.ndarray  # (nx, ny) float32, >= 1 or inf
+    lethal: np.ndarray  # (nx, ny) bool, after inflation
+    unknown: np.ndarray  # (nx, ny) bool, no traversability estimate yet
+    questionable: np.ndarray  # (nx, ny) bool, questionable class with unknown collapsibility
+
+    def cost_at(self, xy: np.ndarray) -> np.ndarray:
+        """Cost at (N, 2) positions (m); inf outside the map."""
+        ij = self.geometry.world_to_cell(np.atleast_2d(xy))
+        ok = self.geometry.inside(ij)
+        out = np.full(len(ij), np.inf)
+        out[ok] = self.cost[ij[ok, 0], ij[ok, 1]]
+        return out
+
+    def is_lethal(self, xy: np.ndarray) -> np.ndarray:
+        """Whether (N, 2) positions (m) are lethal or outside the map."""
+        return ~np.isfinite(self.cost_at(xy))
+
+
+def cost_from_traversability(traversability: np.ndarray, weight: float = 4.0) -> np.ndarray:
+    """Per-metre cost 1 + weight (1 - T): 1 on T = 1, 1 + weight on T = 0 (T in [0, 1])."""
+    return (1.0 + weight * (1.0 - np.clip(traversability, 0.0, 1.0))).astype(np.float32)
