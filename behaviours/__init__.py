@@ -1,1 +1,43 @@
-"""terraprobe package (see DESIGN section 1)."""
+"""Built-in py_trees behaviours and named trees (registered like any third-party plugin)."""
+
+from __future__ import annotations
+
+from terraprobe.hookspecs import hookimpl
+
+
+@hookimpl
+def terraprobe_behaviours():
+    from terraprobe.behaviours.conditions import ArmStowed, FootprintSafe, GoalReached, HasPath, RegionUnprobed
+    from terraprobe.behaviours.motion import Approach, FollowPath, Pause, Resume, Stop
+    from terraprobe.behaviours.perception import DetectQuestionable, Perceive
+    from terraprobe.behaviours.planning import PlanPath, SelectProbePoint
+    from terraprobe.behaviours.probing import AvoidRegion, EstimateCollapsibility, Probe, RetractArm, UpdateMap
+
+    return {
+        "perceive": Perceive,
+        "detect-questionable": DetectQuestionable,
+        "plan-path": PlanPath,
+        "select-probe-point": SelectProbePoint,
+        "approach": Approach,
+        "pause": Pause,
+        "probe": Probe,
+        "estimate-collapsibility": EstimateCollapsibility,
+        "update-map": UpdateMap,
+        "retract-arm": RetractArm,
+        "avoid-region": AvoidRegion,
+        "resume": Resume,
+        "follow-path": FollowPath,
+        "stop": Stop,
+        "goal-reached": GoalReached,
+        "has-path": HasPath,
+        "footprint-safe": FootprintSafe,
+        "arm-stowed": ArmStowed,
+        "region-unprobed": RegionUnprobed,
+    }
+
+
+@hookimpl
+def terraprobe_trees():
+    from terraprobe.behaviours.trees import TREES
+
+    return dict(TREES)

@@ -9,21 +9,21 @@ description: >
   Without probing (tree vision-only) it walks into the bush and falls.
 seed: 0
 world:
-  bounds: [-1.0, -4.0, 15.0, 4.0]
+  bounds: [-1.0, -5.0, 15.0, 5.0]
   ground: hard
   patches:
     - name: bush
-      area: {box: [4.0, -1.5, 6.0, 1.5]}
+      area: {box: [4.0, -3.5, 6.0, 3.5]}
       cover: plants
       ground: collapsible
     - name: deep-water
-      area: {box: [9.0, -0.6, 11.0, 4.0]}
+      area: {box: [9.0, -3.0, 11.0, 3.0]}
       cover: water
       ground: pit
       depth: 0.6
   relief:
-    - {area: {circle: [7.5, -3.0, 0.6]}, kind: rocks, height: 0.12}
-    - {area: {box: [12.0, -4.0, 12.4, -2.2]}, kind: block, height: 0.6}
+    - {area: {circle: [7.5, -4.2, 0.6]}, kind: rocks, height: 0.12}
+    - {area: {box: [12.4, -5.0, 12.8, -3.4]}, kind: block, height: 0.6}
 robot:
   model: aliengo
   start: [0.0, 0.0, 0.0]

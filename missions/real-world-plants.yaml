@@ -7,15 +7,15 @@ description: >
   it (C >= 0.8), marks it untraversable, walks around it and reaches the goal.
 seed: 0
 world:
-  bounds: [-1.0, -3.0, 11.0, 3.0]
+  bounds: [-1.0, -4.0, 11.0, 4.0]
   ground: hard
   patches:
     - name: plants-on-hard-ground
-      area: {box: [2.5, -1.0, 3.5, 1.0]}
+      area: {box: [2.5, -2.5, 3.5, 2.5]}
       cover: plants
       ground: hard
     - name: plants-on-soft-soil
-      area: {box: [6.0, -1.2, 7.5, 1.2]}
+      area: {box: [6.0, -2.5, 7.5, 2.5]}
       cover: plants
       ground: collapsible
 robot: {model: aliengo, start: [0.0, 0.0, 0.0], speed: 0.4}

@@ -48,6 +48,8 @@ def validate_params(
         return model.model_validate(raw), []
     except pydantic.ValidationError as exc:
         return None, pydantic_problems(exc, locator, tuple(loc), model)
+    except Exception as exc:  # a broken Params model is the plugin's fault: name it, no traceback
+        return None, [locator.problem(tuple(loc), f"plugin {component.plugin!r} ({component.distribution}): {component.kind} {component.name!r} failed to validate its parameters: {type(exc).__name__}: {exc}")]
 
 
 def create(

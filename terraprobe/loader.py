@@ -124,7 +124,7 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str], locator: Loc
         try:
             value = load_yaml(value_text).data if value_text.strip() else ""
         except YamlProblem as exc:
-            problems.append(Problem(label, 1, key, f"value is not valid YAML: {exc.message}"))
+            problems.append(Problem(label, 1, key, f"value: {exc.message}"))
             continue
         parts: list[str | int] = []
         target: Any = data
@@ -154,7 +154,7 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str], locator: Loc
                 else:
                     target = target.setdefault(piece, {})
             else:
-                problems.append(Problem(label, 1, dotted(parts), f"{dotted(parts)} is a {type(target).__name__}, not a mapping"))
+                problems.append(Problem(label, 1, dotted(parts), f"expected a mapping to set {piece!r} in, found {_describe(target)}"))
                 ok = False
                 break
         if ok:
@@ -212,6 +212,9 @@ def pydantic_problems(
     for err in exc.errors(include_url=False):
         # pydantic adds union member names (e.g. 'str', 'dict[str,any]') into the loc; drop them
         loc = tuple(p for p in err["loc"] if isinstance(p, int) or not _is_type_tag(p))
+        key_error = bool(loc) and loc[-1] == "[key]"
+        if key_error:
+            loc = loc[:-1]
         kind = err["type"]
         if kind == "extra_forbidden":
             key = loc[-1] if loc else "?"
@@ -231,6 +234,8 @@ def pydantic_problems(
                 message = f"expected {msg[len('Input should be '):]}, found {_describe(err.get('input'))}"
             else:
                 message = f"expected: {msg[0].lower() + msg[1:]}; found {_describe(err.get('input'))}"
+        if key_error:
+            message = f"invalid key: {message}"
         full = prefix + loc
         if (full, message) in seen:
             continue
@@ -318,9 +323,14 @@ def load_mission(
     path = find_mission(name_or_path)
     source = str(name_or_path) if Path(name_or_path).is_file() else str(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
+        raw = path.read_bytes()
+    except OSError as exc:
         raise MissionError([Problem(source, 0, "", f"cannot read the file: {exc}")]) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise MissionError([Problem(source, line, "", f"expected UTF-8 text, found byte {raw[exc.start:exc.start + 1]!r} at offset {exc.start}")]) from None
     return load_mission_text(text, source, overrides, registry)
 
 
@@ -334,20 +344,23 @@ def load_mission_text(
     try:
         doc = load_yaml(text)
     except YamlProblem as exc:
-        raise MissionError([Problem(source, exc.line, "", exc.message)]) from None
+        raise MissionError([Problem(source, exc.line, dotted(exc.loc), exc.message)]) from None
     locator = Locator(source, doc.lines)
     if not isinstance(doc.data, dict):
         raise MissionError([locator.problem((), f"expected a mapping of mission keys, found {type(doc.data).__name__}: {_describe(doc.data)}")])
     bad_keys = [k for k in doc.data if not isinstance(k, str)]
     if bad_keys:
         raise MissionError([locator.problem((), f"expected string keys, found {_describe(bad_keys[0])}")])
-    data = copy.deepcopy(doc.data)
+    try:
+        data = copy.deepcopy(doc.data)
+    except RecursionError:
+        raise MissionError([locator.problem((), "document too deeply nested; refused")]) from None
     problems = apply_overrides(data, overrides, locator)
     if problems:
         raise MissionError(problems)
     if data.get("terraprobe") != 1:
-        found = data.get("terraprobe", "nothing")
-        raise MissionError([locator.problem(("terraprobe",), f"expected schema version 1 (terraprobe: 1), found {_describe(found)}")])
+        found = _describe(data["terraprobe"]) if "terraprobe" in data else "no terraprobe key"
+        raise MissionError([locator.problem(("terraprobe",), f"expected schema version 1 (terraprobe: 1), found {found}")])
     try:
         mission = Mission.model_validate(data)
     except pydantic.ValidationError as exc:

@@ -134,12 +134,15 @@ def make_plugin_manager(autoload: bool | None = None) -> tuple[pluggy.PluginMana
             problems.append(LoadProblem(name, dist, "import", f"{type(exc).__name__}: {exc}"))
             continue
         dists[name] = dist
-    try:
-        pm.check_pending()
-    except pluggy.PluginValidationError as exc:
-        plugin_name = pm.get_name(exc.plugin) or "?"
-        problems.append(LoadProblem(plugin_name, dists.get(plugin_name, "?"), "check_pending", str(exc)))
-        pm.unregister(exc.plugin)
+    while True:  # check_pending names one bad plugin at a time: drop each, check the rest again
+        try:
+            pm.check_pending()
+        except pluggy.PluginValidationError as exc:
+            plugin_name = pm.get_name(exc.plugin) or "?"
+            problems.append(LoadProblem(plugin_name, dists.get(plugin_name, "?"), "check_pending", str(exc)))
+            pm.unregister(exc.plugin)
+            continue
+        break
     return pm, problems, dists
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 Material = Literal["hard", "soft", "collapsible", "pit"]
 Cover = Literal["none", "plants", "water"]
@@ -134,14 +134,16 @@ class World(Strict):
     patches: Annotated[list[Patch], Field(max_length=500)] = Field(default_factory=list)
     relief: Annotated[list[Relief], Field(max_length=500)] = Field(default_factory=list)
 
-    @model_validator(mode="after")
-    def _consistent(self) -> "World":
-        x0, y0, x1, y1 = self.bounds
+    @field_validator("bounds")
+    @classmethod
+    def _consistent(cls, bounds: list[float]) -> list[float]:
+        # a field validator, so the error names world.bounds (and its line), not world
+        x0, y0, x1, y1 = bounds
         if not (x0 < x1 and y0 < y1):
             raise ValueError("bounds must be [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax")
         if (x1 - x0) > 1000 or (y1 - y0) > 1000:
             raise ValueError("bounds larger than 1000 m x 1000 m")
-        return self
+        return bounds
 
     def outside(self, area: Area) -> bool:
         """Whether ``area`` reaches outside the bounds."""
@@ -220,11 +222,13 @@ class Probing(Strict):
     )  # m
     window: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 0.5  # s, sliding mean over the hold
 
-    @model_validator(mode="after")
-    def _reach(self) -> "Probing":
-        if not self.reach[0] < self.reach[1]:
+    @field_validator("reach")
+    @classmethod
+    def _reach(cls, reach: list[float]) -> list[float]:
+        # a field validator, so the error names probing.reach (and its line), not probing
+        if not reach[0] < reach[1]:
             raise ValueError("reach must be [min, max] with min < max")
-        return self
+        return reach
 
 
 class Limits(Strict):

@@ -48,7 +48,7 @@ def graph_structure(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
     for k, (di, dj) in enumerate(DIRECTIONS):
         nb = node.copy()  # out-of-grid neighbours point back at the node itself (weight inf)
         dst = nb[max(0, -di) : nx - max(0, di), max(0, -dj) : ny - max(0, dj)]
-        dst[...] = node[max(0, di) : nx + min(0, di) or None, max(0, dj) : ny + min(0, dj) or None]
+        dst[...] = node[max(0, di) : nx + min(0, di), max(0, dj) : ny + min(0, dj)]
         indices[..., k] = nb
     indices = indices.reshape(-1)
     indptr = np.arange(0, 8 * n + 1, 8, dtype=np.int32)
@@ -60,42 +60,96 @@ def graph_structure(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
     return indices, indptr
 
 
-def _shifted(a: np.ndarray, di: int, dj: int, fill: float) -> np.ndarray:
-    """``out[i, j] = a[i + di, j + dj]`` (``fill`` outside), as a view into a padded copy."""
-    nx, ny = a.shape
-    return a[1 + di : 1 + di + nx - 2, 1 + dj : 1 + dj + ny - 2]
+def _weights_block(
+    cp: np.ndarray,
+    resolution: float,
+    hp: np.ndarray | None,
+    rows: slice,
+    cols: slice,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
+    """(8, bi, bj) edge weights of the cells ``[rows, cols]`` from the one-cell padded cost
+    ``cp`` (and padded potential ``hp``), written into ``out`` when given."""
+    r0, r1 = rows.start, rows.stop
+    c0, c1 = cols.start, cols.stop
+    centre = cp[1 + r0 : 1 + r1, 1 + c0 : 1 + c1]
+    hc = None if hp is None else hp[1 + r0 : 1 + r1, 1 + c0 : 1 + c1]
+    w = np.empty((8, r1 - r0, c1 - c0)) if out is None else out.reshape(8, r1 - r0, c1 - c0)
+    for k, (di, dj) in enumerate(DIRECTIONS):
+        out = w[k]
+        np.add(centre, cp[1 + r0 + di : 1 + r1 + di, 1 + c0 + dj : 1 + c1 + dj], out=out)
+        out *= 0.5 * resolution * _STEP[k]
+        if hp is not None:
+            out += hp[1 + r0 + di : 1 + r1 + di, 1 + c0 + dj : 1 + c1 + dj]
+            out -= hc
+    if hp is not None:
+        np.maximum(w, 0.0, out=w)  # rounding only: a consistent potential keeps weights >= 0
+    return w
 
 
-def edge_weights(cost: np.ndarray, resolution: float, potential: np.ndarray | None = None) -> np.ndarray:
+def _pad(a: np.ndarray, fill: float) -> np.ndarray:
+    return np.pad(np.asarray(a, dtype=np.float64), 1, constant_values=fill)
+
+
+def edge_weights(
+    cost: np.ndarray,
+    resolution: float,
+    potential: np.ndarray | None = None,
+    out: np.ndarray | None = None,
+    scratch: np.ndarray | None = None,
+) -> np.ndarray:
     """Edge weights (float64, length ``8 nx ny``, CSR order) for per-metre ``cost`` (nx, ny).
 
     ``weight = step length (m) * (cost[u] + cost[v]) / 2``. With ``potential`` (an (nx, ny)
     consistent heuristic ``h``), the A* reduced weight ``weight + h[v] - h[u]`` (clipped at 0
     against rounding) is returned instead: Dijkstra on reduced weights is A* (same optimal
     paths, distance to v shifted by ``h[v] - h[start]``).
+
+    ``out`` (float64, ``8 nx ny``) and ``scratch`` (float64, ``8 nx ny``) are optional buffers
+    to reuse between calls: fresh 64 MB arrays per call on a 1000 x 1000 grid cost more in page
+    faults than the arithmetic.
     """
     nx, ny = cost.shape
-    c = np.asarray(cost, dtype=np.float64)
-    cp = np.pad(c, 1, constant_values=np.inf)
-    hp = None if potential is None else np.pad(np.asarray(potential, dtype=np.float64), 1, constant_values=0.0)
-    w = np.empty((8, nx, ny))
-    for k, (di, dj) in enumerate(DIRECTIONS):
-        out = w[k]
-        np.add(c, _shifted(cp, di, dj, np.inf), out=out)
-        out *= 0.5 * resolution * _STEP[k]
-        if hp is not None:
-            out += _shifted(hp, di, dj, 0.0)
-            out -= potential
-    wt = np.ascontiguousarray(w.reshape(8, nx * ny).T).reshape(-1)
+    n = nx * ny
+    cp = _pad(cost, np.inf)
+    hp = None if potential is None else _pad(potential, 0.0)
+    w = _weights_block(cp, resolution, hp, slice(0, nx), slice(0, ny), scratch)
+    if out is None:
+        return np.ascontiguousarray(w.reshape(8, n).T).reshape(-1)
+    out.reshape(n, 8)[...] = w.reshape(8, n).T
+    return out
+
+
+def update_edge_weights(
+    weights: np.ndarray,
+    cost: np.ndarray,
+    resolution: float,
+    rows: slice,
+    cols: slice,
+    potential: np.ndarray | None = None,
+) -> None:
+    """Recompute, in place, the weights of the edges leaving cells ``[rows, cols]``.
+
+    After the cost of cells in a box changed, pass the box grown by one cell (edges *into* the
+    box leave its one-cell rim)."""
+    nx, ny = cost.shape
+    r0, r1 = max(0, rows.start), min(nx, rows.stop)
+    c0, c1 = max(0, cols.start), min(ny, cols.stop)
+    if r0 >= r1 or c0 >= c1:
+        return
+    # pad only the window plus one cell of context
+    sub_rows = slice(max(0, r0 - 1), min(nx, r1 + 1))
+    sub_cols = slice(max(0, c0 - 1), min(ny, c1 + 1))
+    cp = np.full((sub_rows.stop - sub_rows.start + 2, sub_cols.stop - sub_cols.start + 2), np.inf)
+    cp[1:-1, 1:-1] = cost[sub_rows, sub_cols]
+    hp = None
     if potential is not None:
-        np.maximum(wt, 0.0, out=wt)
-    return wt
-
-
-def octile(ij: np.ndarray, goal: tuple[int, int], resolution: float) -> np.ndarray:
-    """Octile distance (m) from every cell of an (nx, ny) grid to ``goal``: the length of the
-    shortest 8-connected path, a consistent lower bound for the planners' metric at cost >= 1."""
-    raise NotImplementedError  # pragma: no cover - replaced below
+        hp = np.zeros_like(cp)
+        hp[1:-1, 1:-1] = potential[sub_rows, sub_cols]
+    local_r = slice(r0 - sub_rows.start, r1 - sub_rows.start)
+    local_c = slice(c0 - sub_cols.start, c1 - sub_cols.start)
+    block = _weights_block(cp, resolution, hp, local_r, local_c)
+    weights.reshape(nx, ny, 8)[r0:r1, c0:c1, :] = np.moveaxis(block, 0, -1)
 
 
 def octile_field(shape: tuple[int, int], goal: tuple[int, int], resolution: float) -> np.ndarray:
@@ -150,7 +204,7 @@ def cells_cost(cost: np.ndarray, ij: np.ndarray, resolution: float) -> float:
     ij = np.asarray(ij, dtype=np.int64)
     if len(ij) < 2:
         return 0.0
-    c = np.asarray(cost, dtype=np.float64)[ij[:, 0], ij[:, 1]]
+    c = np.asarray(cost)[ij[:, 0], ij[:, 1]].astype(np.float64)
     steps = np.linalg.norm(np.diff(ij, axis=0), axis=1) * resolution
     return float(np.sum(steps * 0.5 * (c[:-1] + c[1:])))
 
@@ -183,9 +237,9 @@ def coarse_upper_bound(
     bx, by = nx // f, ny // f
     if f < 3 or f % 2 == 0 or bx < 2 or by < 2:
         return math.inf
-    bs, bg = (start[0] // f, start[1] // f), (goal[0] // f, goal[1] // f)
-    if not (bs[0] < bx and bs[1] < by and bg[0] < bx and bg[1] < by):
-        return math.inf
+    # a cell in the remainder strip joins the last whole block; the fine check below covers it
+    bs = (min(start[0] // f, bx - 1), min(start[1] // f, by - 1))
+    bg = (min(goal[0] // f, bx - 1), min(goal[1] // f, by - 1))
     blocks = np.asarray(cost[: bx * f, : by * f], dtype=np.float32).reshape(bx, f, by, f).max(axis=(1, 3))
     if not (np.isfinite(blocks[bs]) and np.isfinite(blocks[bg])):
         return math.inf
@@ -196,9 +250,9 @@ def coarse_upper_bound(
         return math.inf
     nodes = walk_back(res.pred, bs[0] * by + bs[1], g)
     centres = np.stack([nodes // by, nodes % by], axis=1) * f + f // 2
-    pieces = [line_cells(start, tuple(centres[0]))]
-    for a, b in zip(centres[:-1], centres[1:]):
-        pieces.append(line_cells(tuple(a), tuple(b))[1:])
-    pieces.append(line_cells(tuple(centres[-1]), goal)[1:])
-    cells = np.concatenate(pieces)
-    return cells_cost(cost, cells, resolution)
+    steps = np.diff(centres, axis=0) // f  # unit moves between neighbouring blocks
+    between = centres[:-1, None, :] + np.arange(1, f + 1)[None, :, None] * steps[:, None, :]
+    cells = np.concatenate(
+        [line_cells(start, tuple(centres[0])), between.reshape(-1, 2), line_cells(tuple(centres[-1]), goal)[1:]]
+    )
+    return cells_cost(cost, cells, resolution)  # inf if a remainder-strip cell was lethal

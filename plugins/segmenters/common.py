@@ -65,8 +65,11 @@ class HeightMap:
         self._key: tuple | None = None
         self._rays: np.ndarray | None = None  # (3, H*W) optical-frame rays with z = 1
 
-    def heights(self, frame: RGBDFrame) -> np.ndarray:
-        """(H, W) float32 height (m, map z) of every pixel; NaN where there is no depth return."""
+    def heights(self, frame: RGBDFrame, with_rays: bool = False):
+        """(H, W) float32 height (m, map z) of every pixel; NaN where there is no depth return.
+
+        With ``with_rays``, also an (H, W) bool image: the pixel's viewing ray points below the
+        horizon (map z component < 0)."""
         k = frame.intrinsics
         h, w = np.asarray(frame.depth).shape
         key = (k.fx, k.fy, k.cx, k.cy, h, w)
@@ -79,7 +82,10 @@ class HeightMap:
         pose = np.asarray(frame.camera_pose, dtype=np.float32)
         r = pose[2, :3]  # third row of the rotation: map z of each optical axis
         d = np.asarray(frame.depth, dtype=np.float32).ravel()
-        z = (r[0] * self._rays[0] + r[1] * self._rays[1] + r[2]) * d + pose[2, 3]
+        rz = r[0] * self._rays[0] + r[1] * self._rays[1] + r[2]
+        z = rz * d + pose[2, 3]
         ok = valid_depth(d, k.min_range, k.max_range)
-        z = np.where(ok, z, np.float32(np.nan))
-        return z.reshape(h, w)
+        z = np.where(ok, z, np.float32(np.nan)).reshape(h, w)
+        if with_rays:
+            return z, (rz < 0).reshape(h, w)
+        return z

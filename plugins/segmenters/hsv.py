@@ -7,9 +7,15 @@ Per pixel:
   ``texture_window`` box is >= ``plants_min_texture``. Foliage is many small leaves with edges and
   shading between them; a painted block or a green rock is flat, so it fails the texture test.
 * **water**: hue in ``water_hue``, saturation/value above their minimums, local texture <=
-  ``water_max_texture`` (a water surface is flat) and, when a depth return and the camera pose
+  ``water_max_texture`` (a water surface is flat; grown back by ``texture_window`` px to keep
+  its own edges) and, when a depth return and the camera pose
   are available, the pixel lies at most ``water_max_height`` m above the map's z = 0 (water is a
-  horizontal surface at ground level; a blue block's faces stand above it).
+  horizontal surface at ground level; a blue block's faces stand above it). A pixel without a
+  depth return is water only if its viewing ray points below the horizon (the sky is not water).
+* **flat surfaces are not plants**: green pixels with low texture that form a region at least
+  ``texture_window`` px across (a block face, a painted rock) are grown by ``texture_window`` px
+  and removed from plants, so the edges of such a surface (textured by the edge itself) are not
+  taken for foliage. Leaves smaller than the window never form such a region.
 * a morphological opening (``open_kernel``) removes speckle, a closing (``close_kernel``) fills
   pin holes, per class.
 
@@ -93,6 +99,7 @@ class HsvSegmenter(Segmenter):
         self._open = cv2.getStructuringElement(cv2.MORPH_RECT, (p.open_kernel,) * 2) if p.open_kernel > 1 else None
         self._close = cv2.getStructuringElement(cv2.MORPH_RECT, (p.close_kernel,) * 2) if p.close_kernel > 1 else None
         self._heights = HeightMap()
+        self._win = cv2.getStructuringElement(cv2.MORPH_RECT, (p.texture_window, p.texture_window))
 
     def _clean(self, mask: np.ndarray) -> np.ndarray:
         cv2 = self._cv2
@@ -103,7 +110,7 @@ class HsvSegmenter(Segmenter):
         return mask
 
     def segment(self, frame: RGBDFrame) -> Segmentation:
-        cv2, p = self._cv2, self.params
+        cv2, p, win = self._cv2, self.params, self._win
         h, w = check_frame(self.name, frame)
         rgb = np.ascontiguousarray(frame.rgb)
         hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
@@ -114,17 +121,26 @@ class HsvSegmenter(Segmenter):
         plants = _hue_mask(cv2, hue, p.plants_hue)
         plants &= cv2.inRange(sat, int(np.ceil(p.plants_min_saturation * 255)), 255)
         plants &= cv2.inRange(val, int(np.ceil(p.plants_min_value * 255)), 255)
-        plants &= cv2.inRange(energy, int(np.ceil(p.plants_min_texture)), 255)
+        textured = cv2.inRange(energy, int(np.ceil(p.plants_min_texture)), 255)
+        flat_green = cv2.bitwise_and(plants, cv2.bitwise_not(textured))
+        flat_green = cv2.dilate(cv2.morphologyEx(flat_green, cv2.MORPH_OPEN, win), win)
+        plants &= textured
+        plants &= cv2.bitwise_not(flat_green)
 
         water = _hue_mask(cv2, hue, p.water_hue)
         water &= cv2.inRange(sat, int(np.ceil(p.water_min_saturation * 255)), 255)
         water &= cv2.inRange(val, int(np.ceil(p.water_min_value * 255)), 255)
-        water &= cv2.inRange(energy, 0, int(np.floor(p.water_max_texture)))
-        if p.water_max_height is not None and frame.depth is not None and np.shape(frame.depth) == (h, w):
-            z = self._heights.heights(frame)
+        # flat (low-texture) water, grown back by the window to recover its own edges (the
+        # edge itself is textured), limited to water-coloured pixels
+        flat = cv2.bitwise_and(water, cv2.inRange(energy, 0, int(np.floor(p.water_max_texture))))
+        water &= cv2.dilate(flat, win)
+        if frame.depth is not None and np.shape(frame.depth) == (h, w):
+            z, down = self._heights.heights(frame, with_rays=True)
             with np.errstate(invalid="ignore"):
-                low = ~(z > p.water_max_height)  # NaN (no return) keeps the colour decision
-            water &= low.view(np.uint8) * np.uint8(255)
+                ok = np.where(np.isnan(z), down, True)  # no return: only below the horizon
+                if p.water_max_height is not None:
+                    ok &= ~(z > p.water_max_height)
+            water &= ok.view(np.uint8) * np.uint8(255)
 
         plants = self._clean(plants)
         water = self._clean(water)

@@ -26,6 +26,12 @@ class Costmap:
     unknown: np.ndarray  # (nx, ny) bool, no traversability estimate yet
     questionable: np.ndarray  # (nx, ny) bool, questionable class with unknown collapsibility
 
+    def copy(self) -> "Costmap":
+        """A snapshot: :meth:`TerrainMapper.costmap` returns live arrays, updated in place by the
+        mapper's next ``integrate``; copy to keep one."""
+        return Costmap(self.geometry, self.cost.copy(), self.lethal.copy(), self.unknown.copy(),
+                       self.questionable.copy())
+
     def cost_at(self, xy: np.ndarray) -> np.ndarray:
         """Cost at (N, 2) positions (m); inf outside the map."""
         ij = self.geometry.world_to_cell(np.atleast_2d(xy))

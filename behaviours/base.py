@@ -1,0 +1,68 @@
+"""The base of every built-in behaviour: params, declared blackboard keys, thin service calls."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import py_trees
+from pydantic import BaseModel, ConfigDict
+
+from terraprobe.plugins_api import PluginContext
+from terraprobe.services import MissionServices, PluginCallError
+
+Status = py_trees.common.Status
+READ = py_trees.common.Access.READ
+WRITE = py_trees.common.Access.WRITE
+
+#: Blackboard namespace of a mission; every key below lives under it.
+NAMESPACE = "/mission"
+
+
+class NoParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+
+class MissionBehaviour(py_trees.behaviour.Behaviour):
+    """A behaviour that calls :class:`MissionServices` and declares its blackboard keys.
+
+    Subclasses list the keys they read and write in ``reads`` / ``writes`` and implement
+    ``update``. Runtime misses end in FAILURE with a ``feedback_message``; a plugin that raises
+    or hangs aborts the mission (``services.abort``) with the plugin named.
+    """
+
+    Params: ClassVar[type[BaseModel]] = NoParams
+    reads: ClassVar[tuple[str, ...]] = ()
+    writes: ClassVar[tuple[str, ...]] = ()
+
+    def __init__(self, name: str, params: BaseModel | dict | None, context: PluginContext):
+        super().__init__(name=name)
+        self.params: Any = params if isinstance(params, BaseModel) else self.Params.model_validate(params or {})
+        self.context = context
+        self.bb = self.attach_blackboard_client(name=name, namespace=NAMESPACE)
+        for key in self.reads:
+            self.bb.register_key(key=key, access=READ)
+        for key in self.writes:
+            self.bb.register_key(key=key, access=WRITE)
+
+    @property
+    def services(self) -> MissionServices:
+        return self.context.services
+
+    def setup(self, **kwargs: Any) -> None:
+        if self.context.services is None:
+            raise RuntimeError(f"behaviour {self.name!r} needs a running mission (no services in its context)")
+
+    def fail(self, message: str) -> Status:
+        self.feedback_message = message
+        return Status.FAILURE
+
+    def plugin_failed(self, exc: PluginCallError) -> Status:
+        self.services.abort(str(exc))
+        return self.fail(str(exc))
+
+    def get(self, key: str, default: Any = None) -> Any:
+        """A blackboard value, or ``default`` when the key was never written."""
+        try:
+            return getattr(self.bb, key)
+        except KeyError:
+            return default

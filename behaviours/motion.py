@@ -1,0 +1,164 @@
+"""Moving the robot: follow the path, approach a probe point, pause, stop, resume."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from terraprobe.behaviours.base import MissionBehaviour, Status
+from terraprobe.errors import NoPathError
+from terraprobe.navigation import points_ahead, pursuit_command, wrap_angle
+from terraprobe.services import PluginCallError
+
+
+class FollowParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    lookahead: float = Field(0.5, gt=0, le=5)  # m, pure-pursuit lookahead
+    check_distance: float = Field(0.6, ge=0, le=5)  # m of path ahead the footprint must be safe on
+    trust_vision: bool = False  # True: questionable ground is entered unprobed (no probing)
+
+
+def _drive_along(behaviour: MissionBehaviour, points: np.ndarray, params: FollowParams) -> tuple[Status, str]:
+    """One control step along ``points``: command the rig, or stop when the way ahead is unsafe.
+
+    Returns RUNNING while moving or turning, FAILURE (with the reason) when it had to stop.
+    """
+    services = behaviour.services
+    state = services.rig.state()
+    speed = services.mission.robot.speed
+    forward, yaw_rate = pursuit_command(state.pose, points, speed, params.lookahead)
+    if forward > 0:
+        for point in points_ahead(points, state.pose.xy, params.check_distance, services.mapper.map.geometry.resolution * 2):
+            problem = services.footprint_problem(point)
+            if problem is not None:
+                # rotating on the spot keeps the feet where they are: look before stepping
+                services.rig.set_velocity(0.0, yaw_rate)
+                return Status.FAILURE, f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})"
+    services.rig.set_velocity(forward, yaw_rate)
+    return Status.RUNNING, f"v={forward:.2f} m/s w={yaw_rate:.2f} rad/s"
+
+
+class FollowPath(MissionBehaviour):
+    """Follow ``path`` toward the goal (RUNNING); FAILURE when the ground ahead is not safe."""
+
+    Params = FollowParams
+    reads = ("path",)
+
+    def setup(self, **kwargs) -> None:
+        super().setup(**kwargs)
+        self.services.policy.allow_questionable = self.params.trust_vision
+
+    def update(self) -> Status:
+        path = self.get("path")
+        if path is None:
+            self.services.rig.stop()
+            return self.fail("no path")
+        status, self.feedback_message = _drive_along(self, path.points, self.params)
+        return status
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status == Status.INVALID:
+            self.services.rig.stop()
+
+
+class ApproachParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    facing: float = Field(0.35, gt=0, le=3.2)  # rad, bearing to the probe point to call it faced
+    lookahead: float = Field(0.4, gt=0, le=5)
+    check_distance: float = Field(0.5, ge=0, le=5)
+
+
+class Approach(MissionBehaviour):
+    """Walk to the stand point of ``target`` and face the probe point (RUNNING until then)."""
+
+    Params = ApproachParams
+    reads = ("target",)
+
+    def initialise(self) -> None:
+        self._path = None
+
+    def update(self) -> Status:
+        services = self.services
+        target = self.get("target")
+        if target is None:
+            return self.fail("no probe target")
+        state = services.rig.state()
+        xy = state.pose.xy
+        point = np.asarray(target.point)
+        distance = float(np.linalg.norm(point - xy))
+        rmin, rmax = services.mission.probing.reach
+        if rmin + 0.02 <= distance <= rmax - 0.02:
+            bearing = wrap_angle(math.atan2(point[1] - xy[1], point[0] - xy[0]) - state.pose.yaw)
+            if abs(bearing) <= self.params.facing:
+                services.rig.stop()
+                self.feedback_message = f"in reach: {distance:.2f} m"
+                return Status.SUCCESS
+            services.rig.set_velocity(0.0, float(np.clip(1.5 * bearing, -0.8, 0.8)))
+            self.feedback_message = f"turning to face the probe point ({bearing:.2f} rad)"
+            return Status.RUNNING
+        if self._path is None or len(self._path) < 2:
+            label = f"path planner {services.mission.plugins.path_planner.use!r}"
+            try:
+                plan = services.call(label, services.path_planner.plan, services.costmap(), tuple(xy), tuple(target.stand))
+            except NoPathError as exc:
+                return self.fail(f"stand point unreachable: {exc}")
+            except PluginCallError as exc:
+                return self.plugin_failed(exc)
+            self._path = plan.points
+        follow = FollowParams(lookahead=self.params.lookahead, check_distance=self.params.check_distance)
+        status, self.feedback_message = _drive_along(self, self._path, follow)
+        if status == Status.FAILURE:
+            self._path = None  # replan from here next tick
+            return Status.RUNNING if "unobserved" in self.feedback_message else Status.FAILURE
+        return status
+
+    def terminate(self, new_status: Status) -> None:
+        self.services.rig.stop()
+
+
+class PauseParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    duration: float = Field(0.6, ge=0, le=30)  # s of mission time standing still
+    still_speed: float = Field(0.05, gt=0, le=1)  # m/s below which the base counts as still
+
+
+class Pause(MissionBehaviour):
+    """Stop walking and stand still for ``duration`` s (mission clock) before probing."""
+
+    Params = PauseParams
+
+    def initialise(self) -> None:
+        self.services.rig.stop()
+        self._since = self.services.now()
+
+    def update(self) -> Status:
+        services = self.services
+        services.rig.stop()
+        if services.rig.state().speed > self.params.still_speed:
+            self._since = services.now()
+        waited = services.now() - self._since
+        if waited >= self.params.duration:
+            return Status.SUCCESS
+        self.feedback_message = f"standing {waited:.1f}/{self.params.duration:.1f} s"
+        return Status.RUNNING
+
+
+class Stop(MissionBehaviour):
+    """Command zero velocity; the legs keep carrying the robot (SUCCESS)."""
+
+    def update(self) -> Status:
+        self.services.rig.stop()
+        return Status.SUCCESS
+
+
+class Resume(MissionBehaviour):
+    """Clear the probe target after probing so path following takes over again (SUCCESS)."""
+
+    writes = ("target", "region")
+
+    def update(self) -> Status:
+        self.bb.target = None
+        self.bb.region = None
+        return Status.SUCCESS

@@ -1,0 +1,81 @@
+"""Perceive: frame -> segmenter -> terrain maps; detect questionable regions on the path."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from terraprobe.behaviours.base import MissionBehaviour, Status
+from terraprobe.services import PluginCallError
+from terraprobe.types import Segmentation
+
+
+class Perceive(MissionBehaviour):
+    """Capture an RGB-D frame, segment it, integrate both into the terrain maps (SUCCESS)."""
+
+    writes = ("frame", "segmentation")
+
+    def update(self) -> Status:
+        services = self.services
+        try:
+            frame = services.call("rig.frame", services.rig.frame)
+            seg = services.call(f"segmenter {services.mission.plugins.segmenter.use!r}", services.segmenter.segment, frame)
+            if not isinstance(seg, Segmentation) or seg.labels.shape != frame.depth.shape:
+                raise PluginCallError(
+                    f"segmenter {services.mission.plugins.segmenter.use!r} returned "
+                    f"{type(seg).__name__} (expected a Segmentation of shape {frame.depth.shape})"
+                )
+        except PluginCallError as exc:
+            return self.plugin_failed(exc)
+        services.mapper.integrate(frame, seg)
+        services.mark_stood_on()
+        services.invalidate()
+        self.bb.frame = frame
+        self.bb.segmentation = seg
+        if services.recorder is not None:
+            services.recorder.log_frame(frame, seg)
+        self.feedback_message = f"{int(np.count_nonzero(seg.labels))} labelled px"
+        return Status.SUCCESS
+
+
+class DetectQuestionableParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    lookahead: float = Field(3.0, gt=0, le=50)  # m along the path
+    margin: float = Field(0.4, ge=0, le=5)  # m either side of the path
+
+
+class DetectQuestionable(MissionBehaviour):
+    """SUCCESS with ``region`` set when a questionable region of unknown collapsibility lies on
+    or near the path within ``lookahead`` m; FAILURE when there is none."""
+
+    Params = DetectQuestionableParams
+    reads = ("path",)
+    writes = ("region",)
+
+    def update(self) -> Status:
+        from terraprobe.navigation import points_ahead
+
+        services = self.services
+        path = self.get("path")
+        if path is None:
+            return self.fail("no path")
+        ahead = points_ahead(path.points, services.rig.state().pose.xy, self.params.lookahead, services.mapper.map.geometry.resolution)
+        region_layer = services.mapper.map["region"]
+        geom = services.mapper.map.geometry
+        reach = self.params.margin + services.footprint_radius
+        from terraprobe.navigation import disk_offsets
+
+        offsets = disk_offsets(reach, geom.resolution)
+        for point in ahead:  # nearest first along the path
+            cells = geom.world_to_cell(point[None])[0] + offsets
+            cells = cells[geom.inside(cells)]
+            ids = np.unique(region_layer[cells[:, 0], cells[:, 1]])
+            for rid in ids[ids > 0]:
+                rid = int(rid)
+                if rid in services.avoid_regions:
+                    continue
+                if services.mapper.regions.info(rid).collapsibility is None:
+                    self.bb.region = rid
+                    self.feedback_message = f"region {rid} ahead"
+                    return Status.SUCCESS
+        return self.fail("nothing questionable ahead")

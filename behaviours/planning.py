@@ -1,0 +1,69 @@
+"""Plan (and replan) the path to the goal; choose where to probe a region (paper 5.3)."""
+
+from __future__ import annotations
+
+from terraprobe.behaviours.base import MissionBehaviour, Status
+from terraprobe.errors import NoPathError, NoProbePointError
+from terraprobe.plugins_api import ProbeTarget
+from terraprobe.services import PluginCallError
+from terraprobe.types import Path
+
+
+class PlanPath(MissionBehaviour):
+    """Plan from the robot to the goal on the current costmap; writes ``path``.
+
+    FAILURE on a typed "no path" (the runner turns it into outcome ``no_path``).
+    """
+
+    writes = ("path",)
+
+    def update(self) -> Status:
+        services = self.services
+        start = tuple(services.rig.state().pose.xy)
+        goal = tuple(services.mission.goal.position)
+        label = f"path planner {services.mission.plugins.path_planner.use!r}"
+        try:
+            path = services.call(label, services.path_planner.plan, services.costmap(), start, goal)
+        except NoPathError as exc:
+            services.no_path_reason = str(exc) or type(exc).__name__
+            self.bb.path = None
+            services.rig.stop()
+            return self.fail(f"no path: {services.no_path_reason}")
+        except PluginCallError as exc:
+            return self.plugin_failed(exc)
+        if not isinstance(path, Path) or len(path.points) == 0:
+            return self.plugin_failed(PluginCallError(f"{label} returned {type(path).__name__}, expected a non-empty Path"))
+        services.no_path_reason = None
+        self.bb.path = path
+        if services.recorder is not None:
+            services.recorder.log_path(path.points)
+        self.feedback_message = f"{path.length:.1f} m"
+        return Status.SUCCESS
+
+
+class SelectProbePoint(MissionBehaviour):
+    """The probe planner's point for ``region`` (writes ``target``); FAILURE when none fits."""
+
+    reads = ("region",)
+    writes = ("target",)
+
+    def update(self) -> Status:
+        services = self.services
+        rid = self.get("region")
+        if rid is None:
+            return self.fail("no region to probe")
+        cells = services.mapper.regions.cells(rid)
+        reach = tuple(services.mission.probing.reach)
+        label = f"probe planner {services.mission.plugins.probe_planner.use!r}"
+        try:
+            target = services.call(label, services.probe_planner.plan, cells, tuple(services.rig.state().pose.xy), reach, services.costmap())
+        except NoProbePointError as exc:
+            return self.fail(f"region {rid}: no probe point ({exc})")
+        except PluginCallError as exc:
+            return self.plugin_failed(exc)
+        if not isinstance(target, ProbeTarget):
+            return self.plugin_failed(PluginCallError(f"{label} returned {type(target).__name__}, expected a ProbeTarget"))
+        self.bb.target = target
+        services.event(f"probe target for region {rid}: point {target.point[0]:.2f}, {target.point[1]:.2f}")
+        self.feedback_message = f"point ({target.point[0]:.2f}, {target.point[1]:.2f})"
+        return Status.SUCCESS

@@ -1,0 +1,171 @@
+"""Probe a region (paper 5.2-5.3), estimate its collapsibility (Eq. 5), update the map."""
+
+from __future__ import annotations
+
+import math
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from terraprobe.behaviours.base import MissionBehaviour, Status
+from terraprobe.forces import sliding_window_mean
+from terraprobe.rig import ArmPhase
+from terraprobe.services import PluginCallError
+from terraprobe.terrain import collapsibility
+from terraprobe.types import ForceSample
+
+
+class ProbeParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    hold: float | None = Field(None, gt=0, le=30)  # s of holding; default: probing.window + 0.2 s
+
+
+class Probe(MissionBehaviour):
+    """RUNNING while the arm yaws, presses and holds and the force window fills; SUCCESS with
+    ``samples`` written. The arm retracts and the sensor stops however the behaviour ends,
+    preemption included."""
+
+    Params = ProbeParams
+    reads = ("target",)
+    writes = ("samples",)
+
+    def initialise(self) -> None:
+        services = self.services
+        self._samples: list[ForceSample] = []
+        self._hold_since: float | None = None
+        self._started = False
+        target = self.get("target")
+        if target is None:
+            return
+        label = f"force sensor {services.mission.plugins.force_sensor.use!r}"
+        try:
+            services.call(label, services.force_sensor.start, services.now())
+        except PluginCallError as exc:
+            self.plugin_failed(exc)
+            return
+        services.rig.stop()
+        services.rig.arm_probe(tuple(target.point))
+        self._started = True
+
+    def update(self) -> Status:
+        services = self.services
+        if not self._started:
+            return self.fail(self.feedback_message or "no probe target")
+        label = f"force sensor {services.mission.plugins.force_sensor.use!r}"
+        try:
+            new = services.call(label, services.force_sensor.poll, services.now())
+        except PluginCallError as exc:
+            return self.plugin_failed(exc)
+        self._samples.extend(new)
+        if services.recorder is not None:
+            for sample in new:
+                services.recorder.log_force(sample.stamp, sample.force_n)
+        status = services.rig.arm_status()
+        if status.phase == ArmPhase.FAULT:
+            return self.fail(f"arm fault: {status.detail}")
+        if status.phase == ArmPhase.HOLDING:
+            if self._hold_since is None:
+                self._hold_since = services.now()
+            hold = self.params.hold or services.mission.probing.window + 0.2
+            if services.now() - self._hold_since >= hold:
+                self.bb.samples = [s for s in self._samples if s.stamp >= self._hold_since]
+                return Status.SUCCESS
+            self.feedback_message = f"holding {services.now() - self._hold_since:.1f}/{hold:.1f} s"
+        else:
+            self.feedback_message = f"arm {status.phase.value}"
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if getattr(self, "_started", False):
+            self.services.rig.arm_retract()
+            try:
+                self.services.force_sensor.stop()
+            except Exception as exc:  # stopping must never mask the way the probe ended
+                self.services.event(f"force sensor stop failed: {type(exc).__name__}: {exc}")
+            self._started = False
+
+
+class EstimateCollapsibility(MissionBehaviour):
+    """F_ext = sliding-window mean over the hold, C = max(F_hard - F_ext, 0) / F_hard (Eq. 5).
+
+    Writes ``probe``: a dict for the report. FAILURE when no valid sample was taken (an invalid
+    probe leaves the region unknown, and unknown is never safe)."""
+
+    reads = ("samples", "region", "target")
+    writes = ("probe",)
+
+    def update(self) -> Status:
+        services = self.services
+        samples = self.get("samples") or []
+        force, n = sliding_window_mean(samples, services.mission.probing.window)
+        target = self.get("target")
+        rid = self.get("region")
+        at = [round(float(v), 3) for v in target.point] if target is not None else None
+        truth = services.rig.ground_truth(*target.point) if target is not None else None
+        record = {
+            "region": truth.patch if truth is not None else None,
+            "region_id": rid,
+            "at": at,
+            "force_n": round(force, 2) if math.isfinite(force) else None,
+            "collapsibility": None,
+            "valid": n > 0,
+            "samples": n,
+            "stamp": round(services.now(), 3),
+        }
+        if n == 0:
+            services.probes.append(record)
+            self.bb.probe = record
+            return self.fail(f"region {rid}: no valid force sample in the window")
+        c = collapsibility(max(force, 0.0), services.mission.probing.f_hard)
+        record["collapsibility"] = round(float(c), 3)
+        services.probes.append(record)
+        self.bb.probe = record
+        services.event(f"probed region {rid}: F_ext {force:.1f} N -> C {c:.2f}")
+        if services.recorder is not None:
+            services.recorder.log_probe(tuple(target.point), force, float(c))
+        self.feedback_message = f"C = {c:.2f}"
+        return Status.SUCCESS
+
+
+class UpdateMap(MissionBehaviour):
+    """Fuse the probe's C into every cell of the region (now and as it grows) (SUCCESS)."""
+
+    reads = ("probe", "region")
+
+    def update(self) -> Status:
+        probe = self.get("probe")
+        rid = self.get("region")
+        if probe is None or probe.get("collapsibility") is None or rid is None:
+            return self.fail("no valid probe to apply")
+        self.services.mapper.apply_probe(rid, probe["collapsibility"])
+        self.services.invalidate()
+        return Status.SUCCESS
+
+
+class RetractArm(MissionBehaviour):
+    """Retract the arm; RUNNING until it is stowed."""
+
+    def initialise(self) -> None:
+        self.services.rig.arm_retract()
+
+    def update(self) -> Status:
+        phase = self.services.rig.arm_status().phase
+        if phase == ArmPhase.STOWED:
+            return Status.SUCCESS
+        self.services.rig.arm_retract()
+        self.feedback_message = f"arm {phase.value}"
+        return Status.RUNNING
+
+
+class AvoidRegion(MissionBehaviour):
+    """Mark ``region`` to be avoided (lethal) when it could not be probed (SUCCESS)."""
+
+    reads = ("region",)
+
+    def update(self) -> Status:
+        rid = self.get("region")
+        if rid is None:
+            return self.fail("no region")
+        self.services.avoid_regions[rid] = "could not be probed"
+        self.services.invalidate()
+        self.services.event(f"region {rid} could not be probed: avoided")
+        return Status.SUCCESS

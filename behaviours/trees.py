@@ -1,0 +1,80 @@
+"""Named trees, written in the mission's inline tree syntax (DESIGN section 4).
+
+``default`` is the paper's pipeline: perceive, plan, and when a questionable region of unknown
+collapsibility lies ahead, approach it, pause, probe, estimate C, update the map and replan; else
+follow the path. ``vision-only`` is the same without probing (the paper's "without probing"):
+it trusts what the camera sees. ``probe-only-once`` and ``cautious`` are variations.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def _probing(timeout_s: float = 20.0) -> dict[str, Any]:
+    return {
+        "sequence": "probe-questionable",
+        "children": [
+            "detect-questionable",
+            {
+                "selector": "probe-or-avoid",
+                "memory": True,
+                "children": [
+                    {
+                        "sequence": "probing",
+                        "children": [
+                            "select-probe-point",
+                            {"timeout": "approach-timeout", "duration": 90.0, "child": "approach"},
+                            "pause",
+                            {"timeout": "probe-timeout", "duration": timeout_s, "child": "probe"},
+                            "estimate-collapsibility",
+                            "update-map",
+                            "retract-arm",
+                            "resume",
+                        ],
+                    },
+                    {"sequence": "give-up", "children": ["retract-arm", "avoid-region", "resume"]},
+                ],
+            },
+        ],
+    }
+
+
+def _mission(follow: Any, probing: bool) -> dict[str, Any]:
+    act: list[Any] = [_probing(), follow] if probing else [follow]
+    return {
+        "selector": "mission",
+        "children": [
+            {"sequence": "arrive", "children": ["goal-reached", "stop"]},
+            {
+                "sequence": "navigate",
+                "memory": False,
+                "children": [
+                    "perceive",
+                    "plan-path",
+                    {"selector": "probe-or-follow", "children": act} if probing else follow,
+                ],
+            },
+        ],
+    }
+
+
+def default_tree(params: Any = None, context: Any = None) -> dict[str, Any]:
+    """The paper's navigation with terrain probing."""
+    return _mission("follow-path", probing=True)
+
+
+def vision_only_tree(params: Any = None, context: Any = None) -> dict[str, Any]:
+    """Perception and planning without probing: questionable ground is trusted (and may fall)."""
+    return _mission({"behaviour": "follow-path", "with": {"trust_vision": True}}, probing=False)
+
+
+def cautious_tree(params: Any = None, context: Any = None) -> dict[str, Any]:
+    """Never probes and never enters questionable ground: plans around it or ends ``no_path``."""
+    tree = _mission("follow-path", probing=False)
+    nav = tree["children"][1]["children"]
+    nav.insert(2, {"failure_is_success": "avoid-all", "child": {"sequence": "avoid-questionable", "children": ["detect-questionable", "avoid-region"]}})
+    return tree
+
+
+TREES = {"default": default_tree, "vision-only": vision_only_tree, "cautious": cautious_tree}

@@ -1,0 +1,20 @@
+terraprobe: 1
+name: soft-but-walkable
+description: >
+  Grass over soft, springy soil. The probe reads a force between the soft and hard bands
+  (C between 0.2 and 0.6, traversability 1 - C above the lethal 0.2), so the robot walks on
+  across the grass and reaches the goal without falling.
+seed: 0
+world:
+  bounds: [-1.0, -4.0, 10.0, 4.0]
+  ground: hard
+  patches:
+    - name: grass-on-soft-soil
+      area: {box: [3.5, -3.6, 5.5, 3.6]}
+      cover: plants
+      ground: soft
+robot: {start: [0.0, 0.0, 0.0], speed: 0.4}
+goal: {position: [8.5, 0.0], tolerance: 0.3}
+plugins:
+  segmenter: {use: oracle}
+limits: {sim_time: 200}

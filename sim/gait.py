@@ -1,0 +1,76 @@
+"""A trot gait in joint space: foot trajectories in the hip frames, solved by analytic leg IK.
+
+Diagonal pairs (FR+RL, FL+RR) alternate: a stance half-cycle moves the foot backwards at the
+commanded speed, a swing half-cycle brings it forward on a raised sine arc. Stance feet also
+lengthen or shorten with the trunk's roll and pitch so that the legs level the trunk. All
+vertical support comes from the feet: the gait only sets joint position targets, which the
+pybullet motors track under the AlienGo's torque limits.
+
+When the command is zero the stride and the lift ramp to zero and the phase stops, so the robot
+stands on four feet.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from terraprobe.sim.robot import HIP_XY, THIGH_OFFSET, leg_ik
+
+#: Phase offset of each leg (FR, FL, RR, RL): diagonal pairs in anti-phase.
+PHASE_OFFSET = np.array([0.0, 0.5, 0.5, 0.0])
+
+
+@dataclass
+class GaitParams:
+    """Trot parameters: cycle period (s), stance height (m), swing lift (m), level gains."""
+
+    period: float = 0.36
+    duty: float = 0.6  # fraction of the cycle a foot is on the ground
+    height: float = 0.38
+    lift: float = 0.07
+    level_gain: float = 0.6  # m of leg length per m of height error from roll/pitch
+    ramp_time: float = 0.25  # s, to blend the gait in and out
+
+
+class TrotGait:
+    """Stateful trot: :meth:`update` advances the phase and returns 12 joint targets (rad)."""
+
+    def __init__(self, params: GaitParams | None = None) -> None:
+        self.p = params or GaitParams()
+        self.phase = 0.0
+        self.blend = 0.0  # 0 standing .. 1 trotting
+
+    @property
+    def moving(self) -> bool:
+        return self.blend > 0.0
+
+    def update(self, dt: float, forward: float, yaw_rate: float, roll: float, pitch: float) -> np.ndarray:
+        """Advance by ``dt`` (s) for a command (m/s, rad/s) and trunk attitude (rad)."""
+        p = self.p
+        want = abs(forward) > 1e-3 or abs(yaw_rate) > 1e-3
+        step = dt / p.ramp_time
+        self.blend = min(1.0, self.blend + step) if want else max(0.0, self.blend - step)
+        if self.blend > 0.0:
+            self.phase = (self.phase + dt / p.period) % 1.0
+        phases = (self.phase + PHASE_OFFSET) % 1.0
+        beta = p.duty
+        t_stance = p.period * beta
+        # per-foot planar velocity of the ground under the foot (base frame)
+        vx = forward - yaw_rate * HIP_XY[:, 1]
+        vy = yaw_rate * HIP_XY[:, 0]
+        sx = vx * t_stance * self.blend  # stride length in x (m)
+        sy = vy * t_stance * self.blend
+        stance = phases < beta
+        s = np.where(stance, phases / beta, (phases - beta) / (1.0 - beta))  # progress in the part
+        # stance: +s/2 -> -s/2 linearly; swing: -s/2 -> +s/2 on a cosine profile
+        frac = np.where(stance, 0.5 - s, -0.5 * np.cos(np.pi * s))
+        x = sx * frac
+        y = THIGH_OFFSET + sy * frac
+        lift = np.where(stance, 0.0, p.lift * self.blend * np.sin(np.pi * s))
+        # level the trunk: a leg under the low side gets longer
+        level = p.level_gain * (HIP_XY[:, 0] * np.sin(pitch) - HIP_XY[:, 1] * np.sin(roll))
+        z = -p.height + lift - level
+        feet = np.stack([x, y, z], axis=1)
+        return leg_ik(feet).reshape(-1)

@@ -1,0 +1,83 @@
+"""Path following: pure pursuit over a planned path, plus footprint geometry (m, rad, s)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from terraprobe.terrain.grid import GridGeometry
+from terraprobe.types import Pose2D
+
+
+def wrap_angle(angle: float) -> float:
+    """Angle wrapped to (-pi, pi] (rad)."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def nearest_index(path: np.ndarray, xy: np.ndarray) -> int:
+    """Index of the path point nearest to ``xy``."""
+    return int(np.argmin(np.sum((path - xy) ** 2, axis=1)))
+
+
+def pursuit_command(
+    pose: Pose2D,
+    path: np.ndarray,
+    max_speed: float,
+    lookahead: float = 0.5,
+    max_yaw_rate: float = 0.8,
+    turn_in_place: float = 0.6,
+) -> tuple[float, float]:
+    """(forward speed m/s, yaw rate rad/s) steering ``pose`` along ``path`` (N, 2).
+
+    Pure pursuit: aim at the first path point at least ``lookahead`` m away beyond the nearest
+    point. When the heading error exceeds ``turn_in_place`` rad the robot turns on the spot, so it
+    never walks into ground its camera has not looked at.
+    """
+    if len(path) == 0:
+        return 0.0, 0.0
+    xy = pose.xy
+    start = nearest_index(path, xy)
+    ahead = path[start:]
+    dist = np.linalg.norm(ahead - xy, axis=1)
+    beyond = np.nonzero(dist >= lookahead)[0]
+    target = ahead[beyond[0]] if len(beyond) else ahead[-1]
+    dx, dy = target - xy
+    if math.hypot(dx, dy) < 1e-6:
+        return 0.0, 0.0
+    alpha = wrap_angle(math.atan2(dy, dx) - pose.yaw)
+    yaw_rate = float(np.clip(2.0 * alpha, -max_yaw_rate, max_yaw_rate))
+    if abs(alpha) > turn_in_place:
+        return 0.0, yaw_rate
+    remaining = float(np.linalg.norm(path[-1] - xy))
+    speed = max_speed * math.cos(alpha) * min(1.0, remaining / max(lookahead, 1e-6) + 0.3)
+    return float(np.clip(speed, 0.0, max_speed)), yaw_rate
+
+
+def disk_offsets(radius: float, resolution: float) -> np.ndarray:
+    """(K, 2) integer cell offsets of a disk of ``radius`` m on a grid of ``resolution`` m."""
+    n = int(math.ceil(radius / resolution))
+    di, dj = np.mgrid[-n : n + 1, -n : n + 1]
+    keep = (di * resolution) ** 2 + (dj * resolution) ** 2 <= radius * radius
+    return np.stack([di[keep], dj[keep]], axis=1)
+
+
+def footprint_cells(geometry: GridGeometry, xy: np.ndarray, radius: float) -> np.ndarray:
+    """(K, 2) cells of a disk footprint of ``radius`` m centred at ``xy`` (m), clipped to the map."""
+    centre = geometry.world_to_cell(np.atleast_2d(xy))[0]
+    cells = centre + disk_offsets(radius, geometry.resolution)
+    return cells[geometry.inside(cells)]
+
+
+def points_ahead(path: np.ndarray, xy: np.ndarray, distance: float, spacing: float) -> np.ndarray:
+    """Points along ``path`` from its point nearest ``xy`` up to ``distance`` m ahead, every
+    ``spacing`` m (the ground the robot is about to step on)."""
+    if len(path) == 0:
+        return np.zeros((0, 2))
+    rest = path[nearest_index(path, xy):]
+    if len(rest) < 2:
+        return rest.copy()
+    seg = np.linalg.norm(np.diff(rest, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    stops = np.arange(0.0, min(distance, s[-1]) + 1e-9, spacing)
+    return np.stack([np.interp(stops, s, rest[:, 0]), np.interp(stops, s, rest[:, 1])], axis=1)

@@ -1,0 +1,376 @@
+"""The mission runner: the tick loop, safety checks, outcomes, and the outputs that are always written.
+
+One tick: tick the tree once (at ``limits.rate`` Hz, 5 Hz by default as in the paper), then step
+the rig by one tick period on the mission clock, then check: fall, abort, goal, no path, timeout.
+Tests drive it one tick at a time with :meth:`MissionRunner.tick` and inspect ``blackboard``,
+``mapper`` and ``rig`` in between.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import py_trees
+
+from terraprobe.components import create
+from terraprobe.loader import LoadedMission
+from terraprobe.plugin_manager import Registry
+from terraprobe.plugins_api import PluginContext
+from terraprobe.errors import PluginError
+from terraprobe.services import MissionServices
+from terraprobe.trees import build_tree
+
+OUTCOMES = ("reached", "fell", "no_path", "timeout", "aborted", "error")
+
+#: Consecutive ticks without a path, robot standing, before the mission ends ``no_path``.
+NO_PATH_TICKS = 3
+
+
+@dataclass
+class TickInfo:
+    """What one tick did (for progress lines and tests)."""
+
+    tick: int
+    sim_time: float
+    running: str
+    status: str
+    goal_distance: float
+    probes: int
+
+
+class MissionRunner:
+    """Runs one mission; ``setup()`` then ``tick()`` until ``outcome`` is set, or ``run()``."""
+
+    def __init__(
+        self,
+        loaded: LoadedMission,
+        registry: Registry,
+        *,
+        out_dir: str | Path | None = None,
+        record: bool = False,
+        progress: Callable[[TickInfo], None] | None = None,
+    ):
+        self.loaded = loaded
+        self.mission = loaded.mission
+        self.registry = registry
+        self.out_dir = Path(out_dir) if out_dir is not None else None
+        self.record = record
+        self.progress = progress
+        self.outcome: str | None = None
+        self.reason = ""
+        self.ticks = 0
+        self.distance = 0.0
+        self.trajectory: list[tuple[float, float]] = []
+        self.regions_entered: list[str] = []
+        self.warnings: list[str] = []
+        self.safety_violations: list[dict] = []
+        self.falls: list[dict] = []
+        self.services: MissionServices | None = None
+        self.tree: py_trees.trees.BehaviourTree | None = None
+        self.rig = None
+        self.mapper = None
+        self.recorder = None
+        self._no_path_ticks = 0
+        self._wall_start = time.perf_counter()
+        self._closed = False
+
+    # ------------------------------------------------------------------ setup
+    def setup(self) -> None:
+        """Build the rig, the mapper, every plugin and the tree."""
+        from terraprobe.terrain import TerrainMapper
+
+        mission = self.mission
+        py_trees.blackboard.Blackboard.clear()
+        rng = np.random.default_rng(mission.seed)
+        context = PluginContext(mission=mission, seed=mission.seed, rng=rng)
+        ref = mission.plugins.rig
+        self.rig = create(self.registry, "rig", ref.use, ref.with_, context)
+        context.rig = self.rig
+        context.clock = lambda: self.rig.time
+        self.mapper = TerrainMapper.from_mission(mission)
+        made = {}
+        for kind in ("segmenter", "path_planner", "probe_planner", "force_sensor"):
+            ref = mission.plugin(kind)
+            made[kind] = create(self.registry, kind, ref.use, ref.with_, context)
+        self.recorder = self._make_recorder()
+        self.services = MissionServices(
+            mission=mission,
+            rig=self.rig,
+            mapper=self.mapper,
+            recorder=self.recorder,
+            **made,
+        )
+        context.services = self.services
+        root = build_tree(mission.tree, self.registry, context)
+        self.tree = py_trees.trees.BehaviourTree(root)
+        self.tree.setup(timeout=15.0)
+        peak = float(self.rig.peak_foot_load)
+        if mission.probing.f_hard < peak:
+            self.warnings.append(
+                f"probing.f_hard = {mission.probing.f_hard:.0f} N is below the robot's peak foot load "
+                f"{peak:.0f} N: ground that carries the probe may still give way under a foot"
+            )
+        state = self.rig.state()
+        self.trajectory.append((float(state.pose.x), float(state.pose.y)))
+
+    def _make_recorder(self):
+        if not self.record or self.out_dir is None:
+            return None
+        from terraprobe.viz.recorder import RerunRecorder
+
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        return RerunRecorder(str(self.out_dir / "mission.rrd"), recording_name=self.mission.name)
+
+    @property
+    def blackboard(self) -> dict[str, Any]:
+        """The mission's blackboard keys and values (a copy)."""
+        storage = py_trees.blackboard.Blackboard.storage
+        return {k.removeprefix("/mission/"): v for k, v in storage.items() if k.startswith("/mission/")}
+
+    # ------------------------------------------------------------------ ticking
+    def tick(self) -> TickInfo:
+        """Tick the tree once, step the rig one period, check the outcome."""
+        if self.outcome is not None:
+            raise RuntimeError(f"the mission has ended ({self.outcome})")
+        assert self.tree is not None and self.services is not None, "call setup() first"
+        mission = self.mission
+        period = 1.0 / mission.limits.rate
+        if self.recorder is not None:
+            self.recorder.set_time(self.rig.time, self.ticks)
+        self.tree.tick()
+        self.ticks += 1
+        root = self.tree.root
+        if self.services.abort_reason is None and root.status != py_trees.common.Status.SUCCESS:
+            self.rig.step(period)
+            self._after_step()
+        self._decide(root.status)
+        tip = self.tree.tip()
+        info = TickInfo(
+            tick=self.ticks,
+            sim_time=self.rig.time,
+            running=tip.name if tip is not None else "",
+            status=root.status.value,
+            goal_distance=self._goal_distance(),
+            probes=len(self.services.probes),
+        )
+        if self.recorder is not None:
+            self._log_tick(info)
+        if self.progress is not None:
+            self.progress(info)
+        return info
+
+    def _after_step(self) -> None:
+        state = self.rig.state()
+        x, y = float(state.pose.x), float(state.pose.y)
+        px, py = self.trajectory[-1]
+        self.distance += math.hypot(x - px, y - py)
+        self.trajectory.append((x, y))
+        truth = self.rig.ground_truth(x, y)
+        if truth is not None and truth.patch is not None and truth.patch not in self.regions_entered:
+            self.regions_entered.append(truth.patch)
+        problem = self.services.footprint_problem(state.pose.xy)
+        if problem is not None and problem != "unobserved ground":
+            if not (self.services.policy.allow_questionable and problem.startswith("questionable")):
+                self.safety_violations.append({"t": round(self.rig.time, 2), "at": [round(x, 2), round(y, 2)], "problem": problem})
+        self.services.mark_stood_on()
+
+    def _goal_distance(self) -> float:
+        return float(np.linalg.norm(self.rig.state().pose.xy - np.asarray(self.mission.goal.position)))
+
+    def _decide(self, status: py_trees.common.Status) -> None:
+        fall = self.rig.fall()
+        if fall is not None:
+            self.falls.append({"t": round(fall.stamp, 2), "reason": fall.reason, "at": [round(v, 2) for v in fall.position]})
+            return self._end("fell", f"fell: {fall.reason}")
+        if self.services.abort_reason is not None:
+            return self._end("aborted", self.services.abort_reason)
+        if status == py_trees.common.Status.SUCCESS and self._goal_distance() <= self.mission.goal.tolerance:
+            return self._end("reached", "goal reached")
+        if self.services.no_path_reason is not None:
+            self._no_path_ticks += 1
+            if self._no_path_ticks >= NO_PATH_TICKS:
+                return self._end("no_path", f"no path to the goal: {self.services.no_path_reason}")
+        else:
+            self._no_path_ticks = 0
+        if self.rig.time >= self.mission.limits.sim_time:
+            return self._end("timeout", f"sim time limit {self.mission.limits.sim_time:.0f} s reached")
+
+    def _end(self, outcome: str, reason: str) -> None:
+        self.outcome = outcome
+        self.reason = reason
+        if self.rig is not None:
+            try:
+                self.rig.stop()
+                self.rig.arm_retract()
+            except Exception:
+                pass
+        if self.tree is not None:
+            self.tree.interrupt()  # every running behaviour is terminated exactly once
+
+    def _log_tick(self, info: TickInfo) -> None:
+        rec = self.recorder
+        state = self.rig.state()
+        rec.log_robot((state.pose.x, state.pose.y, state.z, state.pose.yaw), np.asarray(self.trajectory))
+        rec.log_tree(py_trees.display.unicode_tree(self.tree.root, show_status=True), info.status)
+        if self.ticks % max(1, int(round(self.mission.limits.rate))) == 1:
+            rec.log_maps(self.mapper.map, self.mission.terrain.lethal_below)
+
+    def run(self) -> dict[str, Any]:
+        """Tick until the mission ends; return the report (outputs are written by :meth:`finish`)."""
+        while self.outcome is None:
+            self.tick()
+        return self.report()
+
+    # ------------------------------------------------------------------ outputs
+    def report(self) -> dict[str, Any]:
+        """report.json's content (DESIGN section 5)."""
+        final = None
+        if self.rig is not None:
+            try:
+                s = self.rig.state()
+                final = [round(float(s.pose.x), 3), round(float(s.pose.y), 3), round(float(s.pose.yaw), 3)]
+            except Exception:
+                final = None
+        services = self.services
+        return {
+            "mission": self.mission.name,
+            "outcome": self.outcome or "error",
+            "sim_time_s": round(float(self.rig.time), 3) if self.rig is not None else 0.0,
+            "wall_time_s": round(time.perf_counter() - self._wall_start, 3),
+            "ticks": self.ticks,
+            "distance_m": round(self.distance, 3),
+            "probes": [{k: v for k, v in p.items()} for p in (services.probes if services else [])],
+            "falls": self.falls,
+            "regions_entered": self.regions_entered,
+            "final_pose": final,
+            "reason": self.reason,
+            "seed": self.mission.seed,
+            "tree": self.mission.tree if isinstance(self.mission.tree, str) else "inline",
+            "warnings": self.warnings,
+            "safety_violations": self.safety_violations,
+            "events": [[round(t, 2), e] for t, e in (services.events if services else [])],
+        }
+
+    def finish(self) -> dict[str, Any]:
+        """Write report.json and map.png (and close the recording); return the report."""
+        report = self.report()
+        if self.out_dir is not None:
+            write_outputs(self.out_dir, report, self)
+        self.close()
+        return report
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        if self.recorder is not None:
+            try:
+                self.recorder.close()
+            except Exception as exc:
+                print(f"warning: closing the recording failed: {exc}", file=sys.stderr)
+        if self.rig is not None:
+            self.rig.close()
+
+
+def write_outputs(out_dir: Path, report: dict[str, Any], runner: MissionRunner | None) -> None:
+    """report.json and map.png, whatever state the run is in."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    try:
+        from terraprobe.viz.png import save_map_png
+        from terraprobe.terrain.grid import GridGeometry, GridMap
+
+        if runner is not None and runner.mapper is not None:
+            grid = runner.mapper.map
+            blackboard = runner.blackboard
+            path = blackboard.get("path")
+            save_map_png(
+                out_dir / "map.png",
+                grid,
+                lethal_below=runner.mission.terrain.lethal_below,
+                planned_path=path.points if path is not None else None,
+                trajectory=np.asarray(runner.trajectory),
+                probes=[p for p in report["probes"] if p.get("at") is not None],
+                start=tuple(runner.mission.robot.start[:2]),
+                goal=tuple(runner.mission.goal.position),
+                title=f"{report['mission']}: {report['outcome']}",
+            )
+        else:
+            bounds = tuple(runner.mission.world.bounds) if runner is not None else (0.0, 0.0, 1.0, 1.0)
+            grid = GridMap(GridGeometry.from_bounds(bounds, 0.1))
+            grid.add("traversability")
+            save_map_png(out_dir / "map.png", grid, title=f"{report['mission']}: {report['outcome']} (no map)")
+    except Exception as exc:  # the report is already safe on disk
+        print(f"warning: writing map.png failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+
+
+def _progress_printer(stream=sys.stdout) -> Callable[[TickInfo], None]:
+    def show(info: TickInfo) -> None:
+        if info.tick % 5 == 0 or info.tick == 1:
+            print(
+                f"tick {info.tick:5d}  t={info.sim_time:7.1f} s  {info.running[:28]:<28}  "
+                f"goal {info.goal_distance:6.2f} m  probes {info.probes}",
+                file=stream,
+                flush=True,
+            )
+
+    return show
+
+
+def run_from_cli(args) -> int:
+    """``terraprobe run``: exit 0 goal reached, 1 otherwise, 2 invalid mission or command line."""
+    from terraprobe.errors import MissionError
+    from terraprobe.loader import load_mission
+    from terraprobe.plugin_manager import load_registry
+
+    registry = load_registry()
+    for problem in registry.problems:
+        print(f"warning: {problem}", file=sys.stderr)
+    overrides = list(args.overrides)
+    if args.seed is not None:
+        overrides.append(f"seed={args.seed}")
+    if args.tree is not None:
+        overrides.append(f"tree={args.tree}")
+    try:
+        loaded = load_mission(args.mission, overrides, registry)
+    except MissionError as exc:
+        for problem in exc.problems:
+            print(problem, file=sys.stderr)
+        out = Path(args.out) if args.out else Path("out") / Path(str(args.mission)).stem
+        report = {
+            "mission": Path(str(args.mission)).stem, "outcome": "error", "sim_time_s": 0.0, "wall_time_s": 0.0,
+            "ticks": 0, "distance_m": 0.0, "probes": [], "falls": [], "regions_entered": [], "final_pose": None,
+            "reason": "invalid mission", "problems": [str(p) for p in exc.problems],
+        }
+        write_outputs(out, report, None)
+        return 2
+    out = Path(args.out) if args.out else Path("out") / loaded.mission.name
+    runner = MissionRunner(loaded, registry, out_dir=out, record=args.record, progress=None if args.quiet else _progress_printer())
+    try:
+        runner.setup()
+        for warning in runner.warnings:
+            print(f"warning: {warning}", file=sys.stderr)
+        runner.run()
+    except KeyboardInterrupt:
+        runner.outcome, runner.reason = "aborted", "interrupted by the user"
+    except MissionError as exc:
+        runner.outcome, runner.reason = "error", "; ".join(str(p) for p in exc.problems)
+    except PluginError as exc:  # a plugin failed to build: the robot is stopped, the plugin named
+        runner.outcome, runner.reason = "aborted", str(exc)
+    except Exception as exc:  # the report names what failed; nothing is lost
+        runner.outcome = "error"
+        runner.reason = f"{type(exc).__name__}: {exc}"
+        traceback.print_exc(file=sys.stderr)
+    report = runner.finish()
+    print(f"{report['outcome']}: {report['reason']}  (sim {report['sim_time_s']:.1f} s, {report['ticks']} ticks, "
+          f"{report['distance_m']:.1f} m, {len(report['probes'])} probes) -> {out}")
+    return 0 if report["outcome"] == "reached" else 1

@@ -1,0 +1,193 @@
+"""The live components of one mission run, shared by the behaviours.
+
+Behaviours stay thin: they read and write the blackboard and call these services. Every call into
+a plugin goes through :meth:`MissionServices.call`, the one place where a plugin that raises,
+returns NaN or hangs is named and turned into an ``aborted`` mission.
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from terraprobe.errors import PlanningError
+from terraprobe.navigation import footprint_cells
+from terraprobe.rig import Rig
+from terraprobe.schema import Mission
+from terraprobe.terrain.costmap import Costmap
+
+#: Radius of the disk the robot's feet and body cover (m); AlienGo: ~0.65 m x 0.3 m trunk, legs
+#: a little wider. Lethal cells are inflated by it and the safety check tests it.
+FOOTPRINT_RADIUS = 0.3
+
+#: A plugin call that takes longer than this is considered hung (s, wall clock: a hang is a
+#: property of the computer, not of the mission).
+PLUGIN_CALL_TIMEOUT_S = 30.0
+
+
+class PluginCallError(Exception):
+    """A plugin call raised, hung or returned an unusable value; the message names it."""
+
+
+class _Worker:
+    """One daemon thread that runs plugin calls so a hung call can be abandoned."""
+
+    def __init__(self) -> None:
+        self._jobs: queue.Queue = queue.Queue()
+        self._thread: threading.Thread | None = None
+
+    def _loop(self) -> None:
+        while True:
+            fn, args, box, done = self._jobs.get()
+            try:
+                box["value"] = fn(*args)
+            except BaseException as exc:  # handed back to the caller
+                box["error"] = exc
+            done.set()
+
+    def run(self, fn: Callable[..., Any], args: tuple, timeout: float) -> Any:
+        if self._thread is None or not self._thread.is_alive():
+            self._thread = threading.Thread(target=self._loop, name="terraprobe-plugin-call", daemon=True)
+            self._thread.start()
+        box: dict[str, Any] = {}
+        done = threading.Event()
+        self._jobs.put((fn, args, box, done))
+        if not done.wait(timeout):
+            self._thread = None  # abandon the hung thread; a new one serves later calls
+            self._jobs = queue.Queue()
+            raise TimeoutError(f"no answer within {timeout:.0f} s")
+        if "error" in box:
+            raise box["error"]
+        return box.get("value")
+
+
+@dataclass
+class SafetyPolicy:
+    """What the footprint may enter. Unknown and lethal are never allowed; questionable ground
+    (a questionable class whose collapsibility is unknown) only when the tree trusts vision."""
+
+    allow_questionable: bool = False
+
+
+@dataclass
+class MissionServices:
+    """Everything the behaviours call during a run."""
+
+    mission: Mission
+    rig: Rig
+    mapper: Any  # terraprobe.terrain.TerrainMapper
+    segmenter: Any
+    path_planner: Any
+    probe_planner: Any
+    force_sensor: Any
+    recorder: Any = None
+    footprint_radius: float = FOOTPRINT_RADIUS
+    policy: SafetyPolicy = field(default_factory=SafetyPolicy)
+    abort_reason: str | None = None
+    no_path_reason: str | None = None
+    avoid_regions: dict[int, str] = field(default_factory=dict)  # region id -> why
+    events: list[tuple[float, str]] = field(default_factory=list)
+    probes: list[dict] = field(default_factory=list)
+    stood_on: np.ndarray | None = None  # cells the legs have carried the robot on
+    call_timeout_s: float = PLUGIN_CALL_TIMEOUT_S
+    _costmap: Costmap | None = None
+    _worker: _Worker = field(default_factory=_Worker)
+
+    def __post_init__(self) -> None:
+        self.stood_on = np.zeros(self.mapper.map.geometry.shape, dtype=bool)
+        self.mark_stood_on()
+
+    # --- clock and events ------------------------------------------------------------------
+    def now(self) -> float:
+        """Mission clock (s)."""
+        return self.rig.time
+
+    def event(self, text: str) -> None:
+        self.events.append((self.now(), text))
+        if self.recorder is not None:
+            self.recorder.log_event(text)
+
+    def abort(self, reason: str) -> None:
+        """Stop the robot and end the mission as ``aborted`` (the first reason wins)."""
+        if self.abort_reason is None:
+            self.abort_reason = reason
+            self.event(f"abort: {reason}")
+        self.rig.stop()
+
+    # --- plugin calls ----------------------------------------------------------------------
+    def call(self, label: str, fn: Callable[..., Any], *args: Any) -> Any:
+        """Run a plugin call; raise PluginCallError naming ``label`` if it raises or hangs.
+
+        Typed planning errors (NoPathError, NoProbePointError) pass through: they are outcomes.
+        """
+        try:
+            return self._worker.run(fn, args, self.call_timeout_s)
+        except PlanningError:
+            raise
+        except TimeoutError as exc:
+            raise PluginCallError(f"{label} hung: {exc}") from None
+        except Exception as exc:
+            raise PluginCallError(f"{label} raised {type(exc).__name__}: {exc}") from exc
+
+    # --- maps --------------------------------------------------------------------------------
+    def invalidate(self) -> None:
+        """Forget the cached costmap (after the maps changed)."""
+        self._costmap = None
+
+    def costmap(self) -> Costmap:
+        """The mapper's costmap, with regions the robot must avoid made lethal (cached)."""
+        if self._costmap is None:
+            cm = self.mapper.costmap(self.footprint_radius)
+            if self.avoid_regions:
+                region = self.mapper.map["region"]
+                avoid = np.isin(region, list(self.avoid_regions))
+                cm.cost[avoid] = np.inf
+                cm.lethal |= avoid
+            self._costmap = cm
+        return self._costmap
+
+    def mark_stood_on(self) -> None:
+        """Cells under the feet are known ground: the legs carry the robot there."""
+        state = self.rig.state()
+        cells = footprint_cells(self.mapper.map.geometry, state.pose.xy, self.footprint_radius)
+        self.stood_on[cells[:, 0], cells[:, 1]] = True
+
+    def footprint_problem(self, xy: np.ndarray) -> str | None:
+        """Why the footprint at ``xy`` (m) would be unsafe, or None when it is safe.
+
+        Never an unobserved cell, a lethal cell, an avoided region, or (unless the policy trusts
+        vision) a questionable region whose collapsibility is unknown (DESIGN section 3).
+        """
+        grid = self.mapper.map
+        cells = footprint_cells(grid.geometry, xy, self.footprint_radius)
+        if len(cells) == 0:
+            return "outside the map"
+        i, j = cells[:, 0], cells[:, 1]
+        observed = self.mapper.observed[i, j] | self.stood_on[i, j]
+        if not observed.all():
+            return "unobserved ground"
+        traversability = grid["traversability"][i, j]
+        lethal_below = self.mission.terrain.lethal_below
+        if np.any(traversability <= lethal_below):
+            return "lethal ground"
+        region = grid["region"][i, j]
+        ids = {int(r) for r in np.unique(region) if r > 0}
+        for rid in ids:
+            if rid in self.avoid_regions:
+                return f"avoided region {rid} ({self.avoid_regions[rid]})"
+            if not self.policy.allow_questionable and self.mapper.regions.info(rid).collapsibility is None:
+                return f"questionable region {rid} not probed"
+        return None
+
+
+def finite_or_raise(label: str, value: float) -> float:
+    """``value`` if finite, else a PluginCallError naming ``label``."""
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise PluginCallError(f"{label} returned a non-finite value: {value!r}")
+    return float(value)

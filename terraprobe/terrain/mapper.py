@@ -1,0 +1,305 @@
+"""The terrain mapper: one RGB-D frame (plus its segmentation) through every terrain layer.
+
+``integrate`` runs, on the box of the cells the frame touched (plus each step's margin), never on
+the whole map: depth -> points (:mod:`.projection`) -> per-cell heights fused into ``elevation``
+(:mod:`.elevation`, paper Eq. 1) -> ``slope`` / ``roughness`` (:mod:`.geometry`) -> class fractions
+fused into ``semantic/<class>`` (:mod:`.semantics`) -> questionable ``region`` ids
+(:mod:`.regions`) -> collapsibility of probed regions passed to new cells (:mod:`.collapsibility`)
+-> ``traversability`` (paper Algorithm 1, :mod:`.traversability`). ``costmap`` brings the costmap
+up to date over the boxes changed since its last call (plus the footprint radius).
+
+The map is sized once from the mission bounds (cells outside the world do not exist; points that
+fall outside are dropped). Layers (DESIGN section 3), all ``(nx, ny)``: ``elevation`` (m),
+``elevation_variance`` (m^2), ``observed`` (bool), ``slope`` (rad), ``slope_variance``,
+``roughness`` (m), ``roughness_variance``, ``semantic/<class>`` (probability),
+``semantic_variance/<class>``, ``region`` (int32, 0 = none), ``collapsibility``,
+``collapsibility_variance``, ``traversability``, ``traversability_variance``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from terraprobe.schema import Mission, Probing, Terrain
+from terraprobe.terrain.box import EMPTY, Box
+from terraprobe.terrain.collapsibility import (
+    COLLAPSIBILITY_MEASUREMENT_VARIANCE,
+    check_collapsibility,
+    fuse_probe,
+    seed_cells,
+)
+from terraprobe.terrain.costmap import Costmap
+from terraprobe.terrain.elevation import cell_heights, fuse_elevation, point_height_variance
+from terraprobe.terrain.fusion import fuse
+from terraprobe.terrain.geometry import plane_fit, window_cells
+from terraprobe.terrain.grid import GridGeometry, GridMap
+from terraprobe.terrain.projection import depth_to_points
+from terraprobe.terrain.regions import Regions
+from terraprobe.terrain.semantics import (
+    class_fractions,
+    fuse_semantics,
+    layer_name,
+    semantic_known,
+    variance_layer_name,
+)
+from terraprobe.terrain.traversability import costmap_layers, geometric_traversability, hierarchical_traversability
+from terraprobe.types import SEMANTIC_CLASSES, RGBDFrame, Segmentation
+
+_FLOAT_LAYERS = (
+    "elevation", "elevation_variance", "slope", "slope_variance", "roughness", "roughness_variance",
+    "collapsibility", "collapsibility_variance", "traversability", "traversability_variance",
+)
+
+
+class TerrainMapper:
+    """Global terrain layers over a fixed grid, updated frame by frame (see the module doc)."""
+
+    def __init__(
+        self,
+        geometry: GridGeometry,
+        terrain: Terrain | None = None,
+        probing: Probing | None = None,
+        classes: tuple[str, ...] = SEMANTIC_CLASSES,
+    ):
+        self.terrain = terrain if terrain is not None else Terrain()
+        self.probing = probing if probing is not None else Probing()
+        self.map = GridMap(geometry)
+        for name in _FLOAT_LAYERS:
+            self.map.add(name)
+        self.map.add("observed", fill=False, dtype=bool)
+        self.map.add("region", fill=0, dtype=np.int32)
+        self._semantic: list[str] = []
+        for cls in classes:
+            if cls != "none":
+                self._add_class(cls)
+        for cls in (*self.probing.questionable, *self.terrain.semantic_traversability):
+            self._add_class(cls)
+        self.regions = Regions(geometry, self.map["region"], tuple(self.probing.questionable))
+        self.window = window_cells(self.terrain.geometry.window, geometry.resolution)
+        self._cost: Costmap | None = None
+        self._cost_radius: float | None = None
+        self._cost_fresh = False
+        self._pending = EMPTY  # cells whose traversability changed since the last costmap
+
+    @classmethod
+    def from_mission(cls, mission: Mission) -> "TerrainMapper":
+        """A mapper sized from ``mission.world.bounds`` at ``mission.terrain.resolution``."""
+        geometry = GridGeometry.from_bounds(tuple(mission.world.bounds), mission.terrain.resolution)
+        return cls(geometry, mission.terrain, mission.probing)
+
+    @property
+    def geometry(self) -> GridGeometry:
+        return self.map.geometry
+
+    @property
+    def observed(self) -> np.ndarray:
+        """(nx, ny) bool: cells with at least one elevation measurement."""
+        return self.map["observed"]
+
+    def _add_class(self, cls: str) -> None:
+        if cls in self._semantic or cls == "none":
+            return
+        self._semantic.append(cls)
+        self.map.add(layer_name(cls))
+        self.map.add(variance_layer_name(cls))
+
+    # --- one frame ---------------------------------------------------------------------------
+    def integrate(self, frame: RGBDFrame, seg: Segmentation | None = None) -> None:
+        """Fuse one frame (and its aligned label image, if any) into every layer up to
+        traversability. Invalid depth and points outside the map are ignored."""
+        geo = self.geometry
+        points, depth, pixel = depth_to_points(frame)
+        if len(points) == 0:
+            return
+        res = np.float32(geo.resolution)
+        fi = np.floor((points[:, 0] - np.float32(geo.origin[0])) / res)
+        fj = np.floor((points[:, 1] - np.float32(geo.origin[1])) / res)
+        ok = (fi >= 0) & (fi < geo.shape[0]) & (fj >= 0) & (fj < geo.shape[1]) & np.isfinite(points[:, 2])
+        if not ok.all():
+            points, depth, pixel, fi, fj = points[ok], depth[ok], pixel[ok], fi[ok], fj[ok]
+        if len(points) == 0:
+            return
+        i, j = fi.astype(np.int64), fj.astype(np.int64)
+        box = Box.of_cells(i, j)
+        bw = box.shape[1]
+        cell = (i - box.i0) * bw + (j - box.j0)
+        n_cells = box.shape[0] * bw
+
+        # elevation (Eq. 1 with the sensor model's variance)
+        pvar = point_height_variance(points[:, 2], depth, float(frame.camera_pose[2][3]))
+        count, mean, var = cell_heights(cell, points[:, 2], pvar, n_cells)
+        sl = box.slices
+        fuse_elevation(self.map["elevation"][sl], self.map["elevation_variance"][sl],
+                       mean.reshape(box.shape), var.reshape(box.shape))
+        self.map["observed"][sl] |= (count > 0).reshape(box.shape)
+
+        # geometry over the box grown by the half window; it reads a half window more
+        h = self.window // 2
+        upd = box.grow(h, geo.shape)
+        data = upd.grow(h, geo.shape)
+        fit = plane_fit(self.map["elevation"][data.slices], geo.resolution, self.window,
+                        self.map["elevation_variance"][data.slices])
+        inner = upd.within(data)
+        for name, arr in zip(("slope", "roughness", "slope_variance", "roughness_variance"), fit):
+            self.map[name][upd.slices] = arr[inner]
+        dirty = upd
+
+        # semantics and regions
+        if seg is not None:
+            dirty = dirty.union(self._integrate_semantics(seg, pixel, cell, count, box))
+        self._update_traversability(dirty)
+
+    def _integrate_semantics(self, seg: Segmentation, pixel: np.ndarray, cell: np.ndarray,
+                             count: np.ndarray, box: Box) -> Box:
+        labels = np.asarray(seg.labels).reshape(-1)[pixel]
+        wanted = [k for k, name in enumerate(seg.classes) if name != "none"]
+        for k in wanted:
+            self._add_class(seg.classes[k])
+        fractions = class_fractions(cell, labels, count, wanted)
+        for k in wanted:
+            name = seg.classes[k]
+            fuse_semantics(self.map[layer_name(name)][box.slices], self.map[variance_layer_name(name)][box.slices],
+                           fractions[k].reshape(box.shape))
+        rim = box.grow(1, self.geometry.shape)
+        codes = self._region_codes(rim)
+        changed, touched = self.regions.update(codes, rim)
+        dirty = rim.union(changed)
+        return dirty.union(self._seed_regions(touched, dirty))
+
+    def _region_codes(self, box: Box) -> np.ndarray:
+        """Per cell of ``box``: 0, or k + 1 where questionable class k is known (most probable)."""
+        codes = np.zeros(box.shape, dtype=np.int8)
+        best = np.full(box.shape, -1.0, dtype=np.float32)
+        for k, cls in enumerate(self.regions.classes):
+            p = self.map[layer_name(cls)][box.slices]
+            known = semantic_known(p, self.map[variance_layer_name(cls)][box.slices]) & (p > best)
+            codes[known] = k + 1
+            best[known] = p[known]
+        return codes
+
+    def _seed_regions(self, ids: set[int], near: Box) -> Box:
+        """Give probed regions' results to their cells without one (merges: to all their cells)."""
+        out = EMPTY
+        reseed = self.regions.pop_reseed()
+        coll, cvar = self.map["collapsibility"], self.map["collapsibility_variance"]
+        for rid in sorted(ids | reseed):
+            if rid not in self.regions:
+                continue
+            r = self.regions.region(rid)
+            if r.collapsibility is None:
+                continue
+            box = r.box if rid in reseed else _intersect(r.box, near)
+            if box.empty:
+                continue
+            cells = self.map["region"][box.slices] == rid
+            seed_cells(coll[box.slices], cvar[box.slices], cells, r.collapsibility,
+                       r.collapsibility_variance, overwrite=rid in reseed)
+            out = out.union(box)
+        return out
+
+    def _update_traversability(self, box: Box) -> None:
+        if box.empty:
+            return
+        sl = box.slices
+        g = self.terrain.geometry
+        score = np.full(box.shape, np.nan, dtype=np.float32)
+        score_var = np.full(box.shape, np.nan, dtype=np.float32)
+        for cls, value in self.terrain.semantic_traversability.items():
+            if cls not in self._semantic:
+                continue
+            p, v = self.map[layer_name(cls)][sl], self.map[variance_layer_name(cls)][sl]
+            known = semantic_known(p, v)
+            if not known.any():
+                continue
+            take = known & ~(score <= value)  # lower score wins where two are known
+            score[take] = value
+            score_var[take] = v[take]
+        geometric = geometric_traversability(self.map["roughness"][sl], self.map["slope"][sl], g.w_roughness,
+                                             g.critical_roughness, g.w_slope, g.critical_slope)
+        geometric_var = ((g.w_roughness / g.critical_roughness) ** 2 * self.map["roughness_variance"][sl]
+                         + (g.w_slope / g.critical_slope) ** 2 * self.map["slope_variance"][sl])
+        t, v = hierarchical_traversability(self.map["collapsibility"][sl], score, geometric,
+                                           self.map["collapsibility_variance"][sl], score_var, geometric_var)
+        self.map["traversability"][sl] = t
+        self.map["traversability_variance"][sl] = v
+        self._pending = self._pending.union(box)
+        self._cost_fresh = False
+
+    # --- probing -----------------------------------------------------------------------------
+    def apply_probe(self, region_id: int, collapsibility: float) -> None:
+        """Fuse a probe's collapsibility (paper Eq. 5 value in [0, 1]) into every cell of region
+        ``region_id`` with the low constant variance; cells joining the region later inherit it."""
+        c = check_collapsibility(collapsibility)
+        r = self.regions.region(region_id)
+        if r.collapsibility is None:
+            mean, var = c, COLLAPSIBILITY_MEASUREMENT_VARIANCE
+        else:
+            m, v = fuse(np.float64(r.collapsibility), np.float64(r.collapsibility_variance), c,
+                        COLLAPSIBILITY_MEASUREMENT_VARIANCE)
+            mean, var = float(m), float(v)
+        self.regions.set_probe(region_id, mean, var)
+        box, cells = self.regions.mask(region_id)
+        fuse_probe(self.map["collapsibility"][box.slices], self.map["collapsibility_variance"][box.slices],
+                   cells, c)
+        self._update_traversability(box)
+
+    # --- outputs -----------------------------------------------------------------------------
+    def costmap(self, footprint_radius_m: float) -> Costmap:
+        """The costmap for a robot of footprint radius ``footprint_radius_m`` (m).
+
+        Cached: repeated calls between two ``integrate`` calls cost nothing. The arrays are the
+        mapper's own and are updated in place (only where something changed) by later calls; use
+        :meth:`Costmap.copy` to keep a snapshot.
+        """
+        radius = float(footprint_radius_m)
+        if not (math.isfinite(radius) and radius >= 0):
+            raise ValueError(f"footprint_radius_m must be a finite distance >= 0 m, got {footprint_radius_m!r}")
+        geo = self.geometry
+        if self._cost is None or self._cost_radius != radius:
+            shape = geo.shape
+            self._cost = Costmap(geo, np.empty(shape, np.float32), np.empty(shape, bool),
+                                 np.empty(shape, bool), np.empty(shape, bool))
+            self._cost_radius = radius
+            self._pending = Box.full(shape)
+        elif self._cost_fresh:
+            return self._cost
+        rc = radius / geo.resolution
+        margin = int(math.ceil(rc))
+        out = self._pending.grow(margin, geo.shape)
+        if not out.empty:
+            data = out.grow(margin, geo.shape)
+            layers = costmap_layers(self.map["traversability"][data.slices], self.map["region"][data.slices],
+                                    self.regions.probed_lut(), rc, self.terrain.lethal_below)
+            inner = out.within(data)
+            for dst, src in zip((self._cost.cost, self._cost.lethal, self._cost.unknown, self._cost.questionable),
+                                layers):
+                dst[out.slices] = src[inner]
+        self._pending = EMPTY
+        self._cost_fresh = True
+        return self._cost
+
+    def local_window(self, centre_xy: np.ndarray, size_m: float) -> GridMap:
+        """A copy of every layer over the ``size_m`` x ``size_m`` window (m) centred on
+        ``centre_xy`` (m), cell-aligned with the global map; parts outside the map are unknown
+        (NaN, ``region`` 0, ``observed`` False)."""
+        geo = self.geometry
+        n = max(1, int(round(size_m / geo.resolution)))
+        ci, cj = geo.world_to_cell(np.asarray(centre_xy, dtype=float).reshape(1, 2))[0]
+        i0, j0 = int(ci) - n // 2, int(cj) - n // 2
+        want = Box(i0, i0 + n, j0, j0 + n)
+        have = _intersect(want, Box.full(geo.shape))
+        origin = (geo.origin[0] + i0 * geo.resolution, geo.origin[1] + j0 * geo.resolution)
+        local = GridMap(GridGeometry(origin, geo.resolution, (n, n)))
+        for name, layer in self.map.layers.items():
+            fill = 0 if layer.dtype.kind in "iu" else (False if layer.dtype == bool else np.nan)
+            dst = local.add(name, fill=fill, dtype=layer.dtype)
+            if not have.empty:
+                dst[have.within(want)] = layer[have.slices]
+        return local
+
+
+def _intersect(a: Box, b: Box) -> Box:
+    box = Box(max(a.i0, b.i0), min(a.i1, b.i1), max(a.j0, b.j0), min(a.j1, b.j1))
+    return EMPTY if box.empty else box

@@ -1,0 +1,99 @@
+import numpy as np
+import pytest
+
+from terraprobe.plugins.segmenters import LearnedSegmenter, SegmenterError
+from terraprobe.plugins.segmenters.learned import save_weights, shipped_weights_path
+from terraprobe.types import SEMANTIC_CLASSES
+
+from .conftest import down_looking_frame
+
+torch = pytest.importorskip("torch")
+
+
+def _frame(h=240, w=320):
+    rgb = np.random.default_rng(0).integers(0, 256, size=(h, w, 3)).astype(np.uint8)
+    return down_looking_frame(rgb)
+
+
+def test_shipped_weights_load_and_are_small():
+    path = shipped_weights_path()
+    assert path.is_file()
+    assert path.stat().st_size < 2_000_000
+    seg = LearnedSegmenter(LearnedSegmenter.Params(), None)
+    assert seg.weights_path == path
+    assert seg.meta.get("source") == "rig", "the shipped weights must be trained on rig renders"
+
+
+@pytest.mark.parametrize("shape", [(240, 320), (120, 160), (97, 131)])
+def test_output_shape_dtype_classes(shape):
+    out = LearnedSegmenter().segment(_frame(*shape))
+    assert out.labels.shape == shape
+    assert out.labels.dtype == np.uint8
+    assert out.classes == SEMANTIC_CLASSES
+    assert out.labels.max() < len(SEMANTIC_CLASSES)
+
+
+def test_loads_a_user_weights_file(tmp_path):
+    from terraprobe.plugins.segmenters._net import TinyFCN
+
+    torch.manual_seed(0)
+    model = TinyFCN(in_channels=3, n_classes=3, width=8)
+    with torch.no_grad():  # a model that calls everything water: bias the head
+        model.head.bias[:] = torch.tensor([-10.0, -10.0, 10.0])
+    path = save_weights(tmp_path / "my.pt", model.eval(), inputs=("r", "g", "b"), size=(64, 48), meta={"who": "me"})
+    seg = LearnedSegmenter({"weights": str(path)})
+    assert seg.meta == {"who": "me"} and seg.size == (64, 48)
+    labels = seg.segment(_frame(60, 80)).labels
+    assert labels.shape == (60, 80) and (labels == 2).all()
+
+
+def test_user_model_with_other_class_order_is_remapped(tmp_path):
+    from terraprobe.plugins.segmenters._net import TinyFCN
+
+    model = TinyFCN(in_channels=4, n_classes=2, width=8)
+    with torch.no_grad():
+        model.head.bias[:] = torch.tensor([-10.0, 10.0])
+    path = save_weights(tmp_path / "p.pt", model.eval(), classes=("none", "plants"))
+    assert (LearnedSegmenter({"weights": str(path)}).segment(_frame(30, 40)).labels == 1).all()
+
+
+def test_missing_file_names_it(tmp_path):
+    missing = tmp_path / "nope.pt"
+    with pytest.raises(SegmenterError, match="nope.pt.*does not exist") as info:
+        LearnedSegmenter({"weights": str(missing)})
+    assert info.value.plugin == "learned"
+
+
+def test_incompatible_files_error_clearly(tmp_path):
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"not a torch file")
+    with pytest.raises(SegmenterError, match="junk.pt.*not a readable torch"):
+        LearnedSegmenter({"weights": str(junk)})
+    other = tmp_path / "other.pt"
+    torch.save({"conv.weight": torch.zeros(3)}, other)
+    with pytest.raises(SegmenterError, match="other.pt.*not a terraprobe segmenter weights file"):
+        LearnedSegmenter({"weights": str(other)})
+    ckpt = torch.load(shipped_weights_path(), weights_only=True)
+    ckpt["state_dict"] = {k: v for k, v in ckpt["state_dict"].items() if not k.startswith("head")}
+    broken = tmp_path / "broken.pt"
+    torch.save(ckpt, broken)
+    with pytest.raises(SegmenterError, match="broken.pt.*does not fit the network"):
+        LearnedSegmenter({"weights": str(broken)})
+
+
+def test_relative_weights_resolved_against_mission_dir(tmp_path):
+    from terraprobe.plugins.segmenters._net import TinyFCN
+    from terraprobe.plugins_api import PluginContext
+
+    save_weights(tmp_path / "rel.pt", TinyFCN(width=8).eval())
+    ctx = PluginContext(mission=None, extras={"mission_dir": str(tmp_path)})
+    assert LearnedSegmenter({"weights": "rel.pt"}, ctx).weights_path == tmp_path / "rel.pt"
+
+
+def test_threads_param_sets_torch_threads():
+    before = torch.get_num_threads()
+    try:
+        LearnedSegmenter({"threads": 1})
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(before)

@@ -1,0 +1,160 @@
+"""TerrainMapper end to end: robustness, incremental == whole-map results, windows, missions."""
+
+import math
+
+import numpy as np
+import pytest
+
+from terraprobe.schema import Mission
+from terraprobe.terrain import (
+    GridGeometry,
+    TerrainMapper,
+    costmap_from_traversability,
+    optical_pose,
+    plane_fit,
+)
+
+
+def snapshot(mapper):
+    return {k: v.copy() for k, v in mapper.map.layers.items()}
+
+
+def assert_same(a, b):
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+def test_from_mission_sizes_the_map():
+    mission = Mission.model_validate({"terraprobe": 1, "name": "t", "world": {"bounds": [-1.0, -4.0, 15.0, 4.0]},
+                                      "goal": {"position": [14.0, 0.0]}, "terrain": {"resolution": 0.1}})
+    mapper = TerrainMapper.from_mission(mission)
+    # (15 - -1) / 0.1 = 160 cells along x, (4 - -4) / 0.1 = 80 along y
+    assert mapper.geometry.shape == (160, 80) and mapper.geometry.origin == (-1.0, -4.0)
+    assert mapper.window == 3  # 0.25 m / 0.1 m = 2.5 -> 3 (odd, at least 3)
+    names = set(mapper.map.layers)
+    assert {"elevation", "elevation_variance", "slope", "roughness", "semantic/plants", "semantic/water",
+            "collapsibility", "collapsibility_variance", "traversability", "traversability_variance",
+            "region", "observed"} <= names
+    assert mapper.map["region"].dtype == np.int32 and mapper.observed.dtype == bool
+
+
+@pytest.mark.parametrize("bad", ["nan", "inf", "zero", "far"])
+def test_invalid_frames_change_nothing(helpers, bad):
+    geo = GridGeometry.from_bounds((-2.0, -2.0, 2.0, 2.0), 0.05)
+    mapper = TerrainMapper(geo)
+    frame, seg = helpers.down_frame(labels=np.ones((60, 80)))
+    mapper.integrate(frame, seg)
+    before = snapshot(mapper)
+    value = {"nan": np.nan, "inf": np.inf, "zero": 0.0, "far": 100.0}[bad]
+    depth = np.full((60, 80), value, np.float32)
+    mapper.integrate(helpers.make_frame(frame.camera_pose, depth, helpers.SMALL), seg)
+    mapper.integrate(helpers.make_frame(frame.camera_pose, depth, helpers.SMALL), None)
+    assert_same(before, snapshot(mapper))
+
+
+def test_points_outside_the_map_change_nothing(helpers):
+    geo = GridGeometry.from_bounds((-2.0, -2.0, 2.0, 2.0), 0.05)
+    mapper = TerrainMapper(geo)
+    before = snapshot(mapper)
+    frame, seg = helpers.down_frame(xy=(10.0, 10.0), labels=np.ones((60, 80)))
+    mapper.integrate(frame, seg)
+    assert_same(before, snapshot(mapper))
+    # half in, half out: only cells inside change, and nothing raises
+    frame, seg = helpers.down_frame(xy=(2.0, 0.0))
+    mapper.integrate(frame, seg)
+    assert 0 < mapper.observed.sum() and mapper.observed[-1].any()
+
+
+def test_nan_pixels_in_a_frame_are_skipped(helpers):
+    geo = GridGeometry.from_bounds((-2.0, -2.0, 2.0, 2.0), 0.05)
+    mapper = TerrainMapper(geo)
+    frame, _ = helpers.down_frame()
+    depth = frame.depth.copy()
+    depth[::2] = np.nan
+    depth[1::4] = np.inf
+    mapper.integrate(helpers.make_frame(frame.camera_pose, depth, helpers.SMALL))
+    elev = mapper.map["elevation"][mapper.observed]
+    assert len(elev) > 100 and np.all(np.abs(elev) < 1e-5)
+
+
+@pytest.mark.parametrize("deg", [10.0, 20.0])
+def test_ramp_through_the_pipeline(helpers, deg):
+    """A depth frame of the plane z = tan(a) x (analytic) gives slope a within 1 deg."""
+    intr = helpers.INTR
+    pose = optical_pose(np.array([0.0, 0.0, 1.2]), pitch_down=math.radians(60))
+    depth = helpers.plane_depth(pose, intr, slope_x=math.tan(math.radians(deg))).astype(np.float32)
+    mapper = TerrainMapper(GridGeometry.from_bounds((-1.0, -3.0, 5.0, 3.0), 0.05))
+    mapper.integrate(helpers.make_frame(pose, depth, intr))
+    slope = mapper.map["slope"]
+    ok = np.isfinite(slope)
+    assert ok.sum() > 200
+    assert np.all(np.abs(np.degrees(slope[ok]) - deg) < 1.0)
+    # geometric traversability: 1 - 0.5 * slope / 0.5 - 0.5 * roughness / 0.1 (roughness ~ 0)
+    t = mapper.map["traversability"][ok]
+    np.testing.assert_allclose(t, 1.0 - math.radians(deg), atol=0.03)
+
+
+def test_incremental_results_equal_whole_map_results(helpers):
+    """Box-limited updates give the same slope and costmap as a whole-map recomputation."""
+    geo = GridGeometry.from_bounds((-2.0, -2.0, 3.0, 3.0), 0.05)
+    mapper = TerrainMapper(geo)
+    rng = np.random.default_rng(3)
+    labels = np.zeros((60, 80), np.uint8)
+    labels[20:40, 20:40] = 1
+    for k in range(6):
+        xy = (rng.uniform(-1.5, 2.5), rng.uniform(-1.5, 2.5))
+        frame, seg = helpers.down_frame(xy=xy, height=rng.uniform(0.6, 1.0), labels=labels)
+        depth = frame.depth + rng.normal(0, 0.01, frame.depth.shape).astype(np.float32)
+        depth[rng.random(depth.shape) < 0.05] = 0.0
+        depth[10:20, 10:20] -= 0.3  # a box on the ground (closer to the camera = higher)
+        mapper.integrate(helpers.make_frame(frame.camera_pose, depth, helpers.SMALL), seg)
+        cm = mapper.costmap(0.2)
+        if k == 2 and mapper.regions.ids():
+            mapper.apply_probe(mapper.regions.ids()[0], 0.95)
+    cm = mapper.costmap(0.2)
+    full = plane_fit(mapper.map["elevation"], geo.resolution, mapper.window)
+    np.testing.assert_allclose(mapper.map["slope"], full.slope, atol=1e-5, equal_nan=True)
+    np.testing.assert_allclose(mapper.map["roughness"], full.roughness, atol=1e-5, equal_nan=True)
+    ref = costmap_from_traversability(geo, mapper.map["traversability"], 0.2, 0.2, mapper.map["region"],
+                                      mapper.regions.probed_lut())
+    assert cm.lethal.any() and cm.unknown.any() and not cm.unknown.all()
+    for name in ("cost", "lethal", "unknown", "questionable"):
+        np.testing.assert_array_equal(getattr(cm, name), getattr(ref, name), err_msg=name)
+
+
+def test_costmap_is_cached_until_the_next_integrate(helpers):
+    mapper = TerrainMapper(GridGeometry.from_bounds((-2.0, -2.0, 2.0, 2.0), 0.05))
+    frame, _ = helpers.down_frame()
+    mapper.integrate(frame)
+    a = mapper.costmap(0.3)
+    snap = a.copy()
+    assert mapper.costmap(0.3) is a
+    frame, _ = helpers.down_frame(xy=(1.0, 1.0))
+    mapper.integrate(frame)
+    b = mapper.costmap(0.3)
+    assert b.unknown.sum() < snap.unknown.sum()  # live arrays updated; the copy kept the old state
+    assert mapper.costmap(0.5) is not b  # another footprint: rebuilt
+    with pytest.raises(ValueError, match="footprint"):
+        mapper.costmap(float("nan"))
+
+
+def test_local_window(helpers):
+    mapper = TerrainMapper(GridGeometry.from_bounds((-2.0, -2.0, 2.0, 2.0), 0.05))
+    frame, _ = helpers.down_frame()
+    mapper.integrate(frame)
+    win = mapper.local_window((0.0, 0.0), 1.0)
+    assert win.geometry.shape == (20, 20) and win.geometry.origin == pytest.approx((-0.5, -0.5))
+    # cell (0, 0) of the window is global cell (30, 30)
+    np.testing.assert_array_equal(win["elevation"], mapper.map["elevation"][30:50, 30:50])
+    corner = mapper.local_window((-2.0, -2.0), 1.0)  # 3/4 outside: padded as unknown
+    assert np.isnan(corner["elevation"][:10]).all() and not corner["observed"][:10].any()
+    assert (corner["region"] == 0).all()
+
+
+def test_apply_probe_validates():
+    mapper = TerrainMapper(GridGeometry.from_bounds((0.0, 0.0, 1.0, 1.0), 0.05))
+    with pytest.raises(KeyError):
+        mapper.apply_probe(7, 0.5)
+    with pytest.raises(ValueError):
+        mapper.apply_probe(1, float("nan"))

@@ -1,0 +1,134 @@
+"""Region ids: stable under growth, oldest id on merges, probe results kept and passed on."""
+
+import numpy as np
+import pytest
+
+from terraprobe.terrain import Box, GridGeometry, Regions, TerrainMapper, collapsibility
+
+
+def make(n=20):
+    geo = GridGeometry((0.0, 0.0), 0.1, (n, n))
+    layer = np.zeros((n, n), np.int32)
+    return Regions(geo, layer, ("plants", "water")), layer
+
+
+def test_new_grow_merge_keeps_oldest_id():
+    regions, layer = make()
+    full = Box(0, 20, 0, 20)
+    codes = np.zeros((20, 20), np.int8)
+    codes[2:5, 2:5] = 1
+    regions.update(codes, full)
+    codes[10:13, 2:5] = 1
+    regions.update(codes, full)
+    assert regions.ids() == [1, 2]
+    assert regions.info(1).size == 9 and regions.info(2).size == 9
+    codes[5:10, 3] = 1  # a bridge joins them: the oldest (1) survives
+    changed, _ = regions.update(codes[1:14, 1:6], Box(1, 14, 1, 6))  # only the changed box + rim
+    assert regions.ids() == [1] and regions.info(1).size == 9 + 9 + 5
+    assert set(np.unique(layer)) == {0, 1}
+    assert regions.at(np.array([1.15, 0.35])) == 1  # cell (11, 3)
+    assert regions.at(np.array([[0.05, 0.05], [-1.0, 0.0]])).tolist() == [0, 0]
+    cells = regions.cells(1)
+    assert cells.shape == (23, 2) and np.allclose(cells[0], [0.25, 0.25])  # cell (2, 2) centre
+
+
+def test_diagonal_cells_connect_and_classes_stay_apart():
+    regions, layer = make()
+    codes = np.zeros((20, 20), np.int8)
+    codes[1, 1] = codes[2, 2] = 1  # 8-connected
+    codes[3, 3] = 2  # water touching plants: its own region
+    regions.update(codes, Box(0, 20, 0, 20))
+    assert regions.ids() == [1, 2]
+    assert regions.info(1).cls == "plants" and regions.info(1).size == 2
+    assert regions.info(2).cls == "water"
+
+
+def test_merge_keeps_higher_collapsibility_and_a_single_probe_result():
+    regions, layer = make()
+    full = Box(0, 20, 0, 20)
+    codes = np.zeros((20, 20), np.int8)
+    codes[2:4, 2:4] = 1
+    codes[2:4, 8:10] = 1
+    codes[12:14, 2:4] = 1
+    regions.update(codes, full)
+    regions.set_probe(1, 0.2, 0.01)
+    regions.set_probe(2, 0.9, 0.01)  # 1 and 2 probed; 3 not
+    codes[2:4, 4:8] = 1  # join 1 and 2
+    regions.update(codes, full)
+    assert regions.ids() == [1, 3]
+    assert regions.info(1).collapsibility == 0.9  # the higher (safer) result
+    assert regions.pop_reseed() == {1}
+    codes[4:12, 2] = 1  # join 1 and unprobed 3: the result survives
+    regions.update(codes, full)
+    assert regions.ids() == [1] and regions.info(1).collapsibility == 0.9
+
+
+def test_split_and_vanish():
+    regions, layer = make()
+    full = Box(0, 20, 0, 20)
+    codes = np.zeros((20, 20), np.int8)
+    codes[2, 2:12] = 1
+    regions.update(codes, full)
+    regions.set_probe(1, 0.5, 0.01)
+    codes[2, 5] = 0  # cut: 3 cells | 6 cells; the larger part keeps id 1, the other inherits C
+    regions.update(codes, full)
+    assert regions.ids() == [1, 2]
+    assert regions.info(1).size == 6 and regions.info(2).size == 3
+    assert regions.info(2).collapsibility == 0.5
+    codes[:] = 0
+    regions.update(codes, full)
+    assert regions.ids() == []
+    with pytest.raises(KeyError):
+        regions.info(1)
+
+
+def test_probed_region_growth_passes_collapsibility(helpers):
+    """Mapper level: a probed region that grows passes its C to the new cells."""
+    geo = GridGeometry.from_bounds((-2.0, -2.0, 2.0, 2.0), 0.05)
+    mapper = TerrainMapper(geo)
+    labels = np.zeros((60, 80), np.uint8)
+    labels[:, 30:50] = 1  # a band of plants in the middle columns
+    frame, seg = helpers.down_frame(labels=labels)
+    for _ in range(2):
+        mapper.integrate(frame, seg)
+    (rid,) = mapper.regions.ids()
+    size0 = mapper.regions.info(rid).size
+    c = collapsibility(11.3, 100.0)
+    mapper.apply_probe(rid, c)
+    reg = mapper.map["region"] == rid
+    np.testing.assert_allclose(mapper.map["collapsibility"][reg], 0.887, rtol=1e-6)
+    np.testing.assert_allclose(mapper.map["traversability"][reg], 0.113, rtol=1e-4)  # 1 - C
+    labels[:, 10:70] = 1  # the bush turns out wider
+    frame, seg = helpers.down_frame(labels=labels)
+    for _ in range(3):
+        mapper.integrate(frame, seg)
+    assert mapper.regions.ids() == [rid]
+    info = mapper.regions.info(rid)
+    assert info.size > 2 * size0 and info.collapsibility == pytest.approx(0.887)
+    reg = mapper.map["region"] == rid
+    np.testing.assert_allclose(mapper.map["collapsibility"][reg], 0.887, rtol=1e-6)
+    np.testing.assert_allclose(mapper.map["traversability"][reg], 0.113, rtol=1e-4)
+    cm = mapper.costmap(0.0)
+    assert cm.lethal[reg].all() and not cm.questionable.any()  # T = 0.113 <= 0.2
+
+
+def test_mapper_merge_keeps_oldest_id_and_higher_c(helpers):
+    geo = GridGeometry.from_bounds((-2.0, -2.0, 2.0, 2.0), 0.05)
+    mapper = TerrainMapper(geo)
+    labels = np.zeros((60, 80), np.uint8)
+    labels[:, 5:20] = 1
+    labels[:, 60:75] = 1
+    frame, seg = helpers.down_frame(labels=labels)
+    for _ in range(2):
+        mapper.integrate(frame, seg)
+    assert mapper.regions.ids() == [1, 2]
+    mapper.apply_probe(1, 0.1)
+    mapper.apply_probe(2, 0.6)
+    labels[:, 5:75] = 1
+    frame, seg = helpers.down_frame(labels=labels)
+    for _ in range(3):
+        mapper.integrate(frame, seg)
+    assert mapper.regions.ids() == [1]
+    assert mapper.regions.info(1).collapsibility == pytest.approx(0.6)
+    reg = mapper.map["region"] == 1
+    np.testing.assert_allclose(mapper.map["collapsibility"][reg], 0.6, rtol=1e-6)
