@@ -63,7 +63,7 @@ def _time_map(size_m: float, repeats: int) -> float:
     geometry = GridGeometry.from_bounds((-size_m / 2, -size_m / 2, size_m / 2, size_m / 2), 0.05)
     mapper = TerrainMapper(geometry, Terrain(), Probing())
     frame, seg = synthetic_frame()
-    for _ in range(3):  # warm up (first costmap builds the whole map once)
+    for _ in range(10):  # warm up (the first costmap builds the whole map once)
         mapper.integrate(frame, seg)
         mapper.costmap(0.35)
     times = []
@@ -77,6 +77,7 @@ def _time_map(size_m: float, repeats: int) -> float:
 
 def run(repeats: int = 20) -> dict[str, float]:
     """Median ms of integrate + costmap on a 20 m and a 100 m square map at 0.05 m."""
+    _time_map(20.0, 10)  # process warm-up: the first map timed in a fresh process runs ~40 % slower
     return {"terrain_update_ms": _time_map(20.0, repeats), "terrain_update_ms_100m": _time_map(100.0, repeats)}
 
 

@@ -19,3 +19,8 @@ goal: {position: [8.5, 0.0], tolerance: 0.3}
 plugins:
   segmenter: {use: oracle}
 limits: {sim_time: 200}
+expect:
+  outcome: reached
+  probed: [leaves-over-hole]
+  avoided: [leaves-over-hole]
+  collapsibility: {leaves-over-hole: [0.95, 1.0]}

@@ -32,3 +32,8 @@ goal: {position: [23.5, 0.0], tolerance: 0.3}
 plugins:
   segmenter: {use: oracle}
 limits: {sim_time: 400}
+expect:
+  outcome: reached
+  probed: [hedge-on-hard-ground, shallow-puddle, bush-on-soft-soil, deep-pond]
+  entered: [hedge-on-hard-ground, shallow-puddle]
+  avoided: [bush-on-soft-soil, deep-pond]

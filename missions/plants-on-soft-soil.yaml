@@ -43,3 +43,8 @@ probing:
   reach: [0.4, 0.8]
 tree: default
 limits: {sim_time: 300}
+expect:
+  outcome: reached
+  probed: [bush, deep-water]
+  avoided: [bush, deep-water]
+  collapsibility: {bush: [0.8, 1.0], deep-water: [0.95, 1.0]}

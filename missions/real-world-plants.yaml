@@ -25,3 +25,9 @@ plugins:
   force_sensor: {use: sim, with: {noise_std: 1.5}}
 tree: default
 limits: {sim_time: 240}
+expect:
+  outcome: reached
+  probed: [plants-on-hard-ground, plants-on-soft-soil]
+  entered: [plants-on-hard-ground]
+  avoided: [plants-on-soft-soil]
+  collapsibility: {plants-on-hard-ground: [0.0, 0.15], plants-on-soft-soil: [0.8, 1.0]}

@@ -19,3 +19,8 @@ goal: {position: [8.5, 0.0], tolerance: 0.3}
 plugins:
   segmenter: {use: oracle}
 limits: {sim_time: 200}
+expect:
+  outcome: reached
+  probed: [puddle]
+  entered: [puddle]
+  collapsibility: {puddle: [0.0, 0.15]}

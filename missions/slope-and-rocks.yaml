@@ -19,3 +19,5 @@ goal: {position: [13.0, 0.0], tolerance: 0.3}
 plugins:
   segmenter: {use: oracle}
 limits: {sim_time: 200}
+expect:
+  outcome: reached

@@ -18,3 +18,8 @@ goal: {position: [8.5, 0.0], tolerance: 0.3}
 plugins:
   segmenter: {use: oracle}
 limits: {sim_time: 200}
+expect:
+  outcome: reached
+  probed: [grass-on-soft-soil]
+  entered: [grass-on-soft-soil]
+  collapsibility: {grass-on-soft-soil: [0.2, 0.6]}

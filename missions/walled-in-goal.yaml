@@ -22,3 +22,8 @@ goal: {position: [7.5, 0.0], tolerance: 0.3}
 plugins:
   segmenter: {use: oracle}
 limits: {sim_time: 150}
+expect:
+  outcome: no_path
+  probed: [ring]
+  avoided: [ring]
+  collapsibility: {ring: [0.8, 1.0]}

@@ -55,11 +55,25 @@ def aliengo_dir() -> str:
     return os.path.join(pybullet_data.getDataPath(), "aliengo")
 
 
+#: The paper's AlienGo with arm and computer weighs about 25 kg (paper 6); the URDF's AlienGo
+#: is 20.6 kg and the arm 1.3 kg, so a payload box (computer, battery) on the trunk makes it up.
+PAYLOAD_KG = 3.1
+
+
 def _arm_urdf(geom: ArmGeometry) -> str:
     mx, my, mz = ARM_MOUNT
     L0 = geom.base_len
     r = ARM_TIP_RADIUS
     return f"""
+  <joint name="payload_joint" type="fixed">
+    <origin rpy="0 0 0" xyz="-0.12 0 {TRUNK_HALF[2] + 0.03}"/>
+    <parent link="trunk"/>
+    <child link="payload"/>
+  </joint>
+  <link name="payload">
+    <visual><geometry><box size="0.2 0.12 0.06"/></geometry><material name="grey"/></visual>
+    <inertial><mass value="{PAYLOAD_KG}"/><inertia ixx="5e-3" ixy="0" ixz="0" iyy="1e-2" iyz="0" izz="1e-2"/></inertial>
+  </link>
   <joint name="arm_mast_joint" type="fixed">
     <origin rpy="0 0 0" xyz="{mx} {my} {mz}"/>
     <parent link="trunk"/>

@@ -281,6 +281,11 @@ def cross_checks(mission: Mission, locator: Locator) -> list[Problem]:
             close = difflib.get_close_matches(name, classes, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             problems.append(locator.problem(("terrain", "semantic_traversability", name), f"unknown class {name!r}{hint}; expected one of: {', '.join(classes)}"))
+    for key in ("probed", "entered", "avoided", "collapsibility"):
+        for i, name in enumerate(getattr(mission.expect, key)):
+            if name not in seen:
+                loc = ("expect", key, name) if key == "collapsibility" else ("expect", key, i)
+                problems.append(locator.problem(loc, f"expected a patch name ({', '.join(seen) or 'no patches'}), found {name!r}"))
     for i, name in enumerate(mission.probing.questionable):
         if name not in mission.terrain.semantic_traversability:
             problems.append(locator.problem(("probing", "questionable", i), f"class {name!r} has no terrain.semantic_traversability score"))

@@ -236,6 +236,20 @@ class Limits(Strict):
     rate: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = 5.0  # Hz, tree ticks (paper)
 
 
+Outcome = Literal["reached", "fell", "no_path", "timeout", "aborted", "error"]
+Band = Annotated[list[Annotated[float, Field(ge=0, le=1)]], Field(min_length=2, max_length=2)]
+
+
+class Expect(Strict):
+    """What should happen (optional): checked by the tests and ``terraprobe bench missions``."""
+
+    outcome: Outcome | None = None
+    probed: list[PatchName] = Field(default_factory=list)  # patches probed at least once
+    entered: list[PatchName] = Field(default_factory=list)  # patches the robot walks on
+    avoided: list[PatchName] = Field(default_factory=list)  # patches the robot never enters
+    collapsibility: dict[PatchName, Band] = Field(default_factory=dict)  # patch -> [C min, C max]
+
+
 class Mission(Strict):
     """A whole mission file."""
 
@@ -252,6 +266,7 @@ class Mission(Strict):
     probing: Probing = Field(default_factory=Probing)
     tree: str | dict[str, Any] = "default"
     limits: Limits = Field(default_factory=Limits)
+    expect: Expect = Field(default_factory=Expect)
 
     def plugin(self, kind: str) -> PluginRef:
         """The ``plugins.<kind>`` reference."""

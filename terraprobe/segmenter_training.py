@@ -107,15 +107,16 @@ SCENE_X, SCENE_Y = 9.0, 4.0
 
 
 def _area(rng: np.random.Generator, lo: float, hi: float, rmin: float, rmax: float) -> dict:
-    cx = float(rng.uniform(lo, hi))
-    cy = float(rng.uniform(-SCENE_Y + 1.0, SCENE_Y - 1.0))
+    """A random circle or box of half-size rmin..rmax (m), centre x in [lo, hi], inside the world."""
     if rng.random() < 0.5:
         r = float(rng.uniform(rmin, rmax))
+        cx = float(rng.uniform(max(lo, -1.0 + r + 0.05), min(hi, SCENE_X - r - 0.05)))
+        cy = float(rng.uniform(-SCENE_Y + r + 0.05, SCENE_Y - r - 0.05))
         return {"circle": [round(cx, 3), round(cy, 3), round(r, 3)]}
-    hx, hy = rng.uniform(rmin, rmax, size=2)
-    box = [cx - hx, cy - hy, cx + hx, cy + hy]
-    box = [max(box[0], -0.9), max(box[1], -SCENE_Y + 0.1), min(box[2], SCENE_X - 0.1), min(box[3], SCENE_Y - 0.1)]
-    return {"box": [round(float(v), 3) for v in box]}
+    hx, hy = (float(v) for v in rng.uniform(rmin, rmax, size=2))
+    cx = float(rng.uniform(max(lo, -1.0 + hx + 0.05), min(hi, SCENE_X - hx - 0.05)))
+    cy = float(rng.uniform(-SCENE_Y + hy + 0.05, SCENE_Y - hy - 0.05))
+    return {"box": [round(cx - hx, 3), round(cy - hy, 3), round(cx + hx, 3), round(cy + hy, 3)]}
 
 
 def _colour(rng: np.random.Generator, kind: str) -> list[float]:
@@ -140,7 +141,7 @@ def random_scene_mission(rng: np.random.Generator, name: str = "segmenter-scene"
     patches = []
     for i in range(int(rng.integers(1, 4))):
         patches.append({"name": f"plants{i}", "area": _area(rng, 0.5, SCENE_X - 1.0, 0.4, 1.4), "cover": "plants",
-                        "ground": str(rng.choice(["hard", "soft", "collapsible"]))})
+                        "ground": str(rng.choice(["hard", "soft", "collapsible"], p=[0.5, 0.35, 0.15]))})
     for i in range(int(rng.integers(1, 3))):
         patches.append({"name": f"water{i}", "area": _area(rng, 0.5, SCENE_X - 1.0, 0.4, 1.5), "cover": "water",
                         "ground": str(rng.choice(["hard", "pit"])), "depth": round(float(rng.uniform(0.05, 0.6)), 2)})
@@ -150,15 +151,17 @@ def random_scene_mission(rng: np.random.Generator, name: str = "segmenter-scene"
     for _ in range(int(rng.integers(1, 5))):
         kind = str(rng.choice(["green-block", "blue-block", "green-rocks", "grey-rocks", "grey-block"], p=[0.3, 0.3, 0.2, 0.1, 0.1]))
         colour = _colour(rng, kind.split("-")[0])
-        shape, what = kind.split("-")[0], kind.split("-")[1]
+        what = kind.split("-")[1]
         if what == "block":
             area = _area(rng, 0.5, SCENE_X - 1.0, 0.15, 0.6)
             relief.append({"area": area, "kind": "block", "height": round(float(rng.uniform(0.1, 0.8)), 2), "color": colour})
         else:
-            area = {"circle": [round(float(rng.uniform(0.5, SCENE_X - 1)), 2), round(float(rng.uniform(-3, 3)), 2),
-                               round(float(rng.uniform(0.3, 0.9)), 2)]}
+            area = _area(rng, 0.5, SCENE_X - 1.0, 0.3, 0.9)
+            if "box" in area:  # rock fields are round
+                b = area["box"]
+                area = {"circle": [round((b[0] + b[2]) / 2, 3), round((b[1] + b[3]) / 2, 3),
+                                   round(min(b[2] - b[0], b[3] - b[1]) / 2, 3)]}
             relief.append({"area": area, "kind": "rocks", "height": round(float(rng.uniform(0.05, 0.2)), 2), "color": colour})
-        del shape
     doc = {
         "terraprobe": 1, "name": name, "seed": int(rng.integers(0, 2**31)),
         "world": {"bounds": [-1.0, -SCENE_Y, SCENE_X, SCENE_Y], "ground": "hard", "patches": patches, "relief": relief},

@@ -145,6 +145,7 @@ class MissionServices:
         if self._costmap is None:
             cm = self.mapper.costmap(self.footprint_radius)
             if self.avoid_regions:
+                cm = cm.copy()  # the mapper's costmap is live: never write into it
                 region = self.mapper.map["region"]
                 avoid = np.isin(region, list(self.avoid_regions))
                 cm.cost[avoid] = np.inf

@@ -94,9 +94,12 @@ class GridPlanner(PathPlanner):
             limit = (upper - offset) * (1 + 1e-9) + 1e-9
         else:
             limit = np.inf
-        result = gg.search(weights, shape, sn, limit)
-        if not np.isfinite(result.dist[gn]) and np.isfinite(limit):
-            result = gg.search(weights, shape, sn, np.inf)  # never expected: the bound is a real path
+        if np.isfinite(limit) or not self.heuristic:
+            result = gg.search(weights, shape, sn, limit)
+            if not np.isfinite(result.dist[gn]) and np.isfinite(limit):
+                result = gg.search(weights, shape, sn, np.inf)  # never expected: the bound is a real path
+        else:
+            result = self._deepening(cost, weights, shape, s, g, float(potential[s]), res)
         if not np.isfinite(result.dist[gn]):
             raise NoPathError(
                 f"{self.name}: no path from start {_fmt(start)} to goal {_fmt(goal)} that avoids lethal "
@@ -119,6 +122,27 @@ class GridPlanner(PathPlanner):
         return Path(geo.cell_to_world(cells), graph_cost, meta)
 
     # ------------------------------------------------------------------------------------------
+    def _deepening(self, cost, weights, shape, s, g, h_start: float, res: float) -> gg.SearchResult:
+        """A* without a known bound: csgraph only stops at a distance limit, so grow the limit
+        (x4) until the goal is reached; a connectivity check first answers "no path" at once."""
+        from scipy import ndimage
+
+        labels, _ = ndimage.label(np.isfinite(cost), structure=np.ones((3, 3), dtype=bool))
+        sn, gn = s[0] * shape[1] + s[1], g[0] * shape[1] + g[1]
+        if labels[s] != labels[g]:
+            raise NoPathError(
+                f"{self.name}: no path from start cell {s} to goal cell {g} that avoids lethal cells "
+                f"(the start's reachable area holds {int(np.count_nonzero(labels == labels[s]))} cells; "
+                "the goal lies outside it)"
+            )
+        limit = max(0.5 * h_start, 10.0 * res)
+        for _ in range(8):
+            result = gg.search(weights, shape, sn, limit)
+            if np.isfinite(result.dist[gn]):
+                return result
+            limit *= 4.0
+        return gg.search(weights, shape, sn, np.inf)
+
     def _effective_cost(self, costmap: Costmap) -> np.ndarray:
         cost = np.asarray(costmap.cost)
         if cost.shape != tuple(costmap.geometry.shape):
@@ -165,7 +189,7 @@ class GridPlanner(PathPlanner):
         far goals; A* always benefits (it explores nodes with g + h below the bound)."""
         upper = gg.cells_cost(cost, gg.line_cells(s, g), res)
         f = self.params.coarse_factor
-        if f < 3 or cost.size < self.coarse_min_cells:
+        if f < 3 or (cost.size < self.coarse_min_cells and not self.heuristic):
             return upper
         goal_octile = _octile(s, g)
         if upper <= 1.2 * res * goal_octile * cmin:

@@ -6,8 +6,9 @@
 2. A candidate point is probe-able from a *stand*: a base position whose footprint (a disk of
    ``footprint_radius`` m) covers no lethal, unknown or questionable cell, no cell of the region
    itself and nothing outside the map, with the point at a horizontal distance inside the arm's
-   ``reach`` band. Stands are sampled on the ray from the point toward the robot (and on rays
-   turned by ``stand_angles_deg``), at ``stand_samples`` distances across the band, plus the
+   ``reach`` band. Stands are sampled on the ray from the point toward the robot and on rays
+   turned from it by ``stand_angles_deg`` (all round by default, so a blocked near side leaves the
+   far sides), at ``stand_samples`` distances across the band, plus the
    robot's own position when the point already lies in reach of it.
 3. The paper chooses the point nearest to the robot: ``metric: euclidean`` (default) ranks points
    by straight-line distance from the robot to the point and stands the robot at the valid stand
@@ -44,8 +45,13 @@ class NearestParams(BaseModel):
     """Radius of the disk the standing robot occupies (m)."""
     stand_samples: int = Field(default=5, ge=1, le=50)
     """Stand positions tried per ray, evenly across the reach band."""
-    stand_angles_deg: list[float] = Field(default_factory=lambda: [0.0, -30.0, 30.0, -60.0, 60.0], min_length=1, max_length=36)
-    """Directions of the stand rays (deg), relative to the ray from the point toward the robot."""
+    stand_angles_deg: list[float] = Field(
+        default_factory=lambda: [0.0, -30.0, 30.0, -60.0, 60.0, -90.0, 90.0, -120.0, 120.0, -150.0, 150.0, 180.0],
+        min_length=1,
+        max_length=72,
+    )
+    """Directions of the stand rays (deg), relative to the ray from the point toward the robot
+    (0 first: the cheap, natural choice; the others find a stand when that side is blocked)."""
     metric: Literal["euclidean", "path"] = "euclidean"
     """``euclidean``: the point nearest the robot (paper); ``path``: the stand cheapest to reach."""
 
@@ -94,7 +100,7 @@ def standable_mask(
         return np.ones_like(bad)
     # distance (m) from each cell centre to the nearest bad cell centre; the disk must hold none
     clearance = ndimage.distance_transform_edt(~bad) * geo.resolution
-    return clearance > radius
+    return clearance > radius + 1e-9  # a bad cell centre on the disk's rim counts as inside
 
 
 class NearestProbePlanner(ProbePlanner):

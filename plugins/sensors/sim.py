@@ -95,6 +95,8 @@ class SimForceSensor(ForceSensor):
         raw = self._rig().tip_samples(self._raw_since)
         rs = np.array([s.stamp for s in raw], dtype=np.float64)
         rf = np.array([s.force_n if s.valid else np.nan for s in raw], dtype=np.float64)
+        upto = rs <= now + 1e-12  # a sample stamped after ``now`` waits for a later poll
+        rs, rf = rs[upto], rf[upto]
         if len(rs):
             order = np.argsort(rs, kind="stable")
             rs, rf = rs[order], rf[order]

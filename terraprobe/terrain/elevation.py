@@ -5,6 +5,10 @@ of a cell's surface under zero-mean sensor noise, which is what the Kalman updat
 assumes; the maximum would be biased upwards by about two noise sigmas in a cell with tens of
 points (near cells get hundreds), and the bias would be fused as if it were signal. Obstacle edges
 inside a 5 cm cell are not lost: the spread of the cell's heights is added to its variance.
+Known limit: the mean height belongs to the centroid of the cell's points, not to the cell centre;
+on a slope, cells that a frame covers only in part (its footprint's edge) are off by up to half a
+cell times the gradient, which tilts the plane fits that include them until later frames fill the
+cells in (on a 20 deg ramp, fully covered windows are within 0.3 deg, edge windows within 3 deg).
 
 Per-cell measurement variance (m^2)::
 

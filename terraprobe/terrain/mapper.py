@@ -110,6 +110,9 @@ class TerrainMapper:
         """Fuse one frame (and its aligned label image, if any) into every layer up to
         traversability. Invalid depth and points outside the map are ignored."""
         geo = self.geometry
+        shape = (frame.intrinsics.height, frame.intrinsics.width)
+        if seg is not None and np.shape(seg.labels) != shape:
+            raise ValueError(f"segmentation is {np.shape(seg.labels)}, the depth image {shape}")
         points, depth, pixel = depth_to_points(frame)
         if len(points) == 0:
             return
@@ -280,11 +283,13 @@ class TerrainMapper:
         self._cost_fresh = True
         return self._cost
 
-    def local_window(self, centre_xy: np.ndarray, size_m: float) -> GridMap:
-        """A copy of every layer over the ``size_m`` x ``size_m`` window (m) centred on
-        ``centre_xy`` (m), cell-aligned with the global map; parts outside the map are unknown
-        (NaN, ``region`` 0, ``observed`` False)."""
+    def local_window(self, centre_xy: np.ndarray, size_m: float | None = None) -> GridMap:
+        """A copy of every layer over the ``size_m`` x ``size_m`` window (m, default
+        ``terrain.local_size``) centred on ``centre_xy`` (m), cell-aligned with the global map;
+        parts outside the map are unknown (NaN, ``region`` 0, ``observed`` False)."""
         geo = self.geometry
+        if size_m is None:
+            size_m = self.terrain.local_size
         n = max(1, int(round(size_m / geo.resolution)))
         ci, cj = geo.world_to_cell(np.asarray(centre_xy, dtype=float).reshape(1, 2))[0]
         i0, j0 = int(ci) - n // 2, int(cj) - n // 2

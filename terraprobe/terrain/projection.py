@@ -67,16 +67,13 @@ def optical_pose(position: np.ndarray, yaw: float = 0.0, pitch_down: float = 0.0
 
 
 @lru_cache(maxsize=8)
-def _rays(intr: CameraIntrinsics) -> np.ndarray:
-    """(H*W, 3) float32 rays (x/z, y/z, 1) of every pixel centre, row-major (v, u)."""
-    u = (np.arange(intr.width, dtype=np.float64) - intr.cx) / intr.fx
-    v = (np.arange(intr.height, dtype=np.float64) - intr.cy) / intr.fy
-    rays = np.empty((intr.height, intr.width, 3), dtype=np.float32)
-    rays[..., 0] = u[None, :]
-    rays[..., 1] = v[:, None]
-    rays[..., 2] = 1.0
-    rays.setflags(write=False)
-    return rays.reshape(-1, 3)
+def _normalised(intr: CameraIntrinsics) -> tuple[np.ndarray, np.ndarray]:
+    """(W,) and (H,) float32: ``(u - cx) / fx`` and ``(v - cy) / fy`` of every pixel column / row."""
+    u = ((np.arange(intr.width, dtype=np.float64) - intr.cx) / intr.fx).astype(np.float32)
+    v = ((np.arange(intr.height, dtype=np.float64) - intr.cy) / intr.fy).astype(np.float32)
+    u.setflags(write=False)
+    v.setflags(write=False)
+    return u, v
 
 
 def depth_to_points(frame: RGBDFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -100,9 +97,13 @@ def depth_to_points(frame: RGBDFrame) -> tuple[np.ndarray, np.ndarray, np.ndarra
     pixel_index = np.flatnonzero(valid)
     z = flat[pixel_index].astype(np.float32, copy=False)
     pose = np.asarray(frame.camera_pose, dtype=np.float64)
-    rot = pose[:3, :3].astype(np.float32)
-    rays = _rays(intr)[pixel_index]  # (N, 3)
-    points = rays @ rot.T
-    points *= z[:, None]
-    points += pose[:3, 3].astype(np.float32)
-    return points, z, pixel_index
+    un, vn = _normalised(intr)
+    # map-frame direction per unit depth, R (x_n, y_n, 1), per pixel: a column term plus a row
+    # term (no BLAS: tiny 3x3 products over many rows are slow and thread-hungry there)
+    out = np.empty((3, len(z)), dtype=np.float32)
+    for axis in range(3):
+        r0, r1, r2 = (np.float32(c) for c in pose[axis, :3])
+        d = (r1 * vn + r2)[:, None] + (r0 * un)[None, :]  # (H, W)
+        np.multiply(d.reshape(-1)[pixel_index], z, out=out[axis])
+        out[axis] += np.float32(pose[axis, 3])
+    return out.T, z, pixel_index

@@ -78,9 +78,10 @@ class MapLayout:
 
     def cell_px(self, i: int, j: int) -> tuple[int, int]:
         """Integer pixel (column, row) at the centre of cell (i, j)."""
-        c = self.geometry.cell_to_world(np.array([[i, j]]))
-        u, v = self.to_px(c)[0]
-        return (int(math.floor(u)), int(math.floor(v)))
+        nx, ny = self.geometry.shape
+        u = self.left + (2 * i + 1) * self.width // (2 * nx)
+        v = self.top + (2 * (ny - 1 - j) + 1) * self.height // (2 * ny)
+        return (int(u), int(v))
 
 
 def _font(size: int):
@@ -130,7 +131,7 @@ def map_layout(
     left = 4 * fs
     pad = fs
     info_w = 16 * fs + int(font.getlength(_info(geometry)))  # scale bar + axes + extent text
-    canvas_w = left + max(width, legend_w, info_w) + pad
+    canvas_w = left + max(width + 4 * fs, legend_w, info_w) + pad  # 4 fs: the "x (m)" label
     canvas_h = 2 * fs + height + (fs + 10) + 3 * (fs + 8) + pad
     return MapLayout(geometry, float(px_per_cell), left, 2 * fs, width, height,
                      (canvas_w, canvas_h), fs)
@@ -248,7 +249,7 @@ def render_map(
                 draw.line([lay.left - 5, r, lay.left - 1, r], fill=INK)
                 draw.text((lay.left - 7, r), _fmt(round(v, 6)), fill=INK, font=font, anchor="rm")
             v += step
-    draw.text((right, bottom + 5 + fs), "x (m)", fill=INK, font=font, anchor="rt")
+    draw.text((right + 6, bottom), "x (m)", fill=INK, font=font, anchor="lm")
     draw.text((lay.left - 7, lay.top - 3), "y (m)", fill=INK, font=font, anchor="rb")
     draw.text((lay.left + fs * 3, lay.top - 3), (title or "terraprobe map") + note, fill=INK,
               font=font, anchor="lb")

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.ndimage import minimum_filter
 
 from terraprobe.schema import Mission
 from terraprobe.terrain import (
@@ -53,6 +54,21 @@ def test_invalid_frames_change_nothing(helpers, bad):
     assert_same(before, snapshot(mapper))
 
 
+def test_nan_pose_and_bad_segmentation(helpers):
+    mapper = TerrainMapper(GridGeometry.from_bounds((-2.0, -2.0, 2.0, 2.0), 0.05))
+    frame, _ = helpers.down_frame()
+    before = snapshot(mapper)
+    pose = frame.camera_pose.copy()
+    pose[0, 3] = np.nan
+    mapper.integrate(helpers.make_frame(pose, frame.depth, helpers.SMALL))
+    assert_same(before, snapshot(mapper))
+    from terraprobe.types import Segmentation
+
+    with pytest.raises(ValueError, match="segmentation"):
+        mapper.integrate(frame, Segmentation(np.zeros((5, 5), np.uint8)))
+    assert_same(before, snapshot(mapper))
+
+
 def test_points_outside_the_map_change_nothing(helpers):
     geo = GridGeometry.from_bounds((-2.0, -2.0, 2.0, 2.0), 0.05)
     mapper = TerrainMapper(geo)
@@ -87,8 +103,11 @@ def test_ramp_through_the_pipeline(helpers, deg):
     mapper = TerrainMapper(GridGeometry.from_bounds((-1.0, -3.0, 5.0, 3.0), 0.05))
     mapper.integrate(helpers.make_frame(pose, depth, intr))
     slope = mapper.map["slope"]
-    ok = np.isfinite(slope)
-    assert ok.sum() > 200
+    # cells on the frame's edge are only partly covered: their mean height belongs to the points'
+    # centroid, not the cell centre (up to half a cell off), which tilts windows that include them.
+    # Check the cells whose window and its rim (7 x 7) are fully observed.
+    ok = minimum_filter(mapper.observed.astype(np.uint8), size=7, mode="constant") > 0
+    assert ok.sum() > 200 and np.isfinite(slope[ok]).all()
     assert np.all(np.abs(np.degrees(slope[ok]) - deg) < 1.0)
     # geometric traversability: 1 - 0.5 * slope / 0.5 - 0.5 * roughness / 0.1 (roughness ~ 0)
     t = mapper.map["traversability"][ok]
@@ -102,15 +121,16 @@ def test_incremental_results_equal_whole_map_results(helpers):
     rng = np.random.default_rng(3)
     labels = np.zeros((60, 80), np.uint8)
     labels[20:40, 20:40] = 1
-    for k in range(6):
-        xy = (rng.uniform(-1.5, 2.5), rng.uniform(-1.5, 2.5))
-        frame, seg = helpers.down_frame(xy=xy, height=rng.uniform(0.6, 1.0), labels=labels)
+    spots = [(rng.uniform(-1.5, 2.5), rng.uniform(-1.5, 2.5), rng.uniform(0.6, 1.0)) for _ in range(5)]
+    for k in range(10):  # each spot seen twice in a row: its plants become known
+        x, y, height = spots[k // 2]
+        frame, seg = helpers.down_frame(xy=(x, y), height=height, labels=labels)
         depth = frame.depth + rng.normal(0, 0.01, frame.depth.shape).astype(np.float32)
         depth[rng.random(depth.shape) < 0.05] = 0.0
         depth[10:20, 10:20] -= 0.3  # a box on the ground (closer to the camera = higher)
         mapper.integrate(helpers.make_frame(frame.camera_pose, depth, helpers.SMALL), seg)
         cm = mapper.costmap(0.2)
-        if k == 2 and mapper.regions.ids():
+        if k == 3:
             mapper.apply_probe(mapper.regions.ids()[0], 0.95)
     cm = mapper.costmap(0.2)
     full = plane_fit(mapper.map["elevation"], geo.resolution, mapper.window)
@@ -119,6 +139,7 @@ def test_incremental_results_equal_whole_map_results(helpers):
     ref = costmap_from_traversability(geo, mapper.map["traversability"], 0.2, 0.2, mapper.map["region"],
                                       mapper.regions.probed_lut())
     assert cm.lethal.any() and cm.unknown.any() and not cm.unknown.all()
+    assert cm.questionable.any() and mapper.regions.probed_lut().any()  # probed and unprobed regions
     for name in ("cost", "lethal", "unknown", "questionable"):
         np.testing.assert_array_equal(getattr(cm, name), getattr(ref, name), err_msg=name)
 
@@ -147,6 +168,7 @@ def test_local_window(helpers):
     assert win.geometry.shape == (20, 20) and win.geometry.origin == pytest.approx((-0.5, -0.5))
     # cell (0, 0) of the window is global cell (30, 30)
     np.testing.assert_array_equal(win["elevation"], mapper.map["elevation"][30:50, 30:50])
+    assert mapper.local_window((0.0, 0.0)).geometry.shape == (80, 80)  # terrain.local_size = 4 m
     corner = mapper.local_window((-2.0, -2.0), 1.0)  # 3/4 outside: padded as unknown
     assert np.isnan(corner["elevation"][:10]).all() and not corner["observed"][:10].any()
     assert (corner["region"] == 0).all()

@@ -1,0 +1,118 @@
+"""Visual-only scenery: the ground texture, plants and water (no collision, own segment ids).
+
+Plants are many small blades (thin pyramids) of varied greens, heights and leans over a dark
+undergrowth layer, merged into a few mesh bodies per patch (one per colour, chunked), so the
+camera sees texture and height variation at the cost of a handful of bodies. Water is a
+translucent blue sheet 1 cm above the ground. None of these has a collision shape: they neither
+carry nor block the robot or the probe.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+
+import numpy as np
+
+#: Colours (RGBA) of the blades; the undergrowth; the water sheet.
+PLANT_GREENS = (
+    (0.16, 0.42, 0.12, 1.0),
+    (0.22, 0.55, 0.16, 1.0),
+    (0.30, 0.62, 0.20, 1.0),
+    (0.12, 0.34, 0.10, 1.0),
+    (0.40, 0.58, 0.18, 1.0),
+)
+UNDERGROWTH = (0.14, 0.30, 0.09, 1.0)
+WATER_RGBA = (0.12, 0.32, 0.72, 0.6)
+WATER_LIFT = 0.01  # m above the ground
+UNDERGROWTH_LIFT = 0.006  # m
+PLANT_SPACING = 0.07  # m, jittered grid of blades
+MAX_MESH_VERTICES = 3000
+
+
+def ground_texture_file(rng: np.random.Generator, size: int = 256) -> str:
+    """Write an earthy multi-scale noise texture as an uncompressed TGA; its path (caller deletes)."""
+    img = np.zeros((size, size), dtype=float)
+    for cells, amp in ((4, 0.5), (16, 0.3), (64, 0.15), (size, 0.08)):
+        coarse = rng.random((cells, cells))
+        rep = size // cells
+        img += amp * np.kron(coarse, np.ones((rep, rep)))
+    img = (img - img.min()) / max(img.max() - img.min(), 1e-9)
+    dark = np.array([78.0, 62.0, 44.0])
+    light = np.array([168.0, 146.0, 112.0])
+    rgb = (dark + (light - dark) * img[..., None]).clip(0, 255).astype(np.uint8)
+    header = bytes([0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, size & 255, size >> 8, size & 255, size >> 8, 24, 32])
+    fd, path = tempfile.mkstemp(prefix="terraprobe-ground-", suffix=".tga")
+    with os.fdopen(fd, "wb") as fh:
+        fh.write(header + rgb[:, :, ::-1].tobytes())
+    return path
+
+
+def _mesh_bodies(p, cid: int, vertices: list, indices: list, rgba) -> list[int]:
+    """Visual-only static bodies holding the triangles, chunked under the vertex limit."""
+    bodies = []
+    if not vertices:
+        return bodies
+    verts = np.asarray(vertices, dtype=float)
+    tris = np.asarray(indices, dtype=int).reshape(-1, 3)
+    # chunk by triangles, remapping vertex indices
+    per_chunk = max(1, MAX_MESH_VERTICES // 3)
+    for k in range(0, len(tris), per_chunk):
+        chunk = tris[k : k + per_chunk]
+        used, inv = np.unique(chunk.reshape(-1), return_inverse=True)
+        vs = p.createVisualShape(
+            p.GEOM_MESH,
+            vertices=verts[used].tolist(),
+            indices=inv.astype(int).tolist(),
+            rgbaColor=list(rgba),
+            physicsClientId=cid,
+        )
+        bodies.append(p.createMultiBody(0, -1, vs, [0, 0, 0], physicsClientId=cid))
+    return bodies
+
+
+def quads_mesh(rects, z_of, lift: float) -> tuple[list, list]:
+    """Upward-facing quads over rectangles (x0, y0, x1, y1) at ``z_of(x, y) + lift``."""
+    V: list = []
+    I: list = []
+    for x0, y0, x1, y1 in rects:
+        b = len(V)
+        for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)):
+            V.append([x, y, float(z_of(x, y)) + lift])
+        I += [b, b + 1, b + 2, b, b + 2, b + 3]
+    return V, I
+
+
+def plant_blades(area, rng: np.random.Generator, z_of) -> list[tuple[list, list]]:
+    """Blade meshes (vertices, indices) per colour of :data:`PLANT_GREENS` filling ``area``."""
+    x0, y0, x1, y1 = area.bounds()
+    xs = np.arange(x0 + PLANT_SPACING / 2, x1, PLANT_SPACING)
+    ys = np.arange(y0 + PLANT_SPACING / 2, y1, PLANT_SPACING)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    px = gx.ravel() + rng.uniform(-0.45, 0.45, gx.size) * PLANT_SPACING
+    py = gy.ravel() + rng.uniform(-0.45, 0.45, gy.size) * PLANT_SPACING
+    keep = np.asarray(area.contains(px, py))
+    px, py = px[keep], py[keep]
+    n = len(px)
+    height = rng.uniform(0.08, 0.45, n) * rng.choice([0.6, 1.0, 1.0], n)
+    width = rng.uniform(0.015, 0.035, n)
+    lean = rng.normal(0.0, 0.25, (n, 2)) * height[:, None]
+    colour = rng.integers(0, len(PLANT_GREENS), n)
+    rot = rng.uniform(0, np.pi / 2, n)
+    out = [([], []) for _ in PLANT_GREENS]
+    for i in range(n):
+        V, I = out[colour[i]]
+        z0 = float(z_of(px[i], py[i]))
+        c, s = np.cos(rot[i]) * width[i], np.sin(rot[i]) * width[i]
+        b = len(V)
+        V += [
+            [px[i] + c, py[i] + s, z0],
+            [px[i] - s, py[i] + c, z0],
+            [px[i] - c, py[i] - s, z0],
+            [px[i] + s, py[i] - c, z0],
+            [px[i] + lean[i, 0], py[i] + lean[i, 1], z0 + height[i]],
+        ]
+        for a, bb in ((0, 1), (1, 2), (2, 3), (3, 0)):
+            I += [b + a, b + bb, b + 4]
+            I += [b + bb, b + a, b + 4]  # both windings: visible from every side
+    return out

@@ -1,0 +1,262 @@
+"""Building the pybullet world of a mission: ground by material, relief, covers, the crust.
+
+* Ground: the world (plus a 1.5 m margin) is rasterised at 0.1 m into ground keys (hard, soft,
+  collapsible, one key per pit depth; later patches over earlier) and merged into static boxes
+  whose tops are at z = 0. Soft boxes carry pybullet contact stiffness/damping; pits are holes
+  with a floor box at ``-depth``; collapsible cells are a void (floor at ``-VOID_DEPTH``) under
+  the crust of :mod:`terraprobe.sim.crust`.
+* Relief: ``ramp`` a tilted slab whose top rises ``rise`` along ``axis`` across the box,
+  ``block`` boxes of ``height`` over the rasterised area, ``rocks`` a seeded field of spheres and
+  boxes up to ``height`` (batched per size with ``batchPositions``). Relief is rigid.
+* Covers (visual only, :mod:`terraprobe.sim.visuals`): plants and water, with their bodies
+  mapped to :data:`terraprobe.types.SEMANTIC_CLASSES` for the camera's truth image.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from terraprobe.rig import GroundTruth
+from terraprobe.sim import visuals
+from terraprobe.sim.crust import Crust
+from terraprobe.sim.materials import CRUST_THICKNESS, PIT_DEPTH, TILE_SIZE, VOID_DEPTH, MaterialSpec
+from terraprobe.sim.raster import Grid, merge_rects
+from terraprobe.types import SEMANTIC_CLASSES
+
+GROUND_THICKNESS = 0.5  # m
+MARGIN = 1.5  # m of plain ground beyond the world bounds
+ROCK_DENSITY = 14.0  # rocks per m^2
+GROUND_FRICTION = 1.0
+
+HARD, SOFT, COLLAPSIBLE, PIT0 = 0, 1, 2, 3
+
+
+@dataclass
+class SimWorld:
+    """The built world: terrain bodies, class of each visual body, crust, lookups."""
+
+    world: object  # terraprobe.schema.World
+    terrain_bodies: set[int] = field(default_factory=set)
+    body_class: dict[int, int] = field(default_factory=dict)  # body id -> class index
+    crust: Crust | None = None
+    ramps: list = field(default_factory=list)  # (x0, y0, x1, y1, rise, axis)
+    blocks: list = field(default_factory=list)  # (area, height)
+
+    def surface_height(self, x: float, y: float) -> float:
+        """Nominal ground height (m) at (x, y): ramps and blocks; 0 elsewhere (pits included)."""
+        h = 0.0
+        for x0, y0, x1, y1, rise, axis in self.ramps:
+            if x0 <= x <= x1 and y0 <= y <= y1:
+                h = max(h, _ramp_height(x, y, x0, y0, x1, y1, rise, axis))
+        for area, height in self.blocks:
+            if bool(area.contains(x, y)):
+                h = max(h, height)
+        return h
+
+    def ground_truth(self, x: float, y: float) -> GroundTruth:
+        for patch in reversed(self.world.patches):
+            if bool(patch.area.contains(x, y)):
+                return GroundTruth(patch.name, patch.cover, patch.ground)
+        return GroundTruth(None, "none", self.world.ground)
+
+    def class_lut(self) -> np.ndarray:
+        """Lookup table: ``lut[body_id + 1]`` = class index (0 for everything else)."""
+        n = max(self.body_class, default=0) + 2
+        lut = np.zeros(max(n, 2), dtype=np.uint8)
+        for b, k in self.body_class.items():
+            lut[b + 1] = k
+        return lut
+
+
+def _ramp_height(x, y, x0, y0, x1, y1, rise, axis):
+    if axis == "x":
+        f = (x - x0) / (x1 - x0)
+    elif axis == "-x":
+        f = (x1 - x) / (x1 - x0)
+    elif axis == "y":
+        f = (y - y0) / (y1 - y0)
+    else:
+        f = (y1 - y) / (y1 - y0)
+    return rise * min(max(f, 0.0), 1.0)
+
+
+def _box(p, cid, centre, half, rgba=None, orn=(0, 0, 0, 1), visual=True):
+    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=list(half), physicsClientId=cid)
+    vis = -1
+    if visual:
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=list(half), rgbaColor=list(rgba or (1, 1, 1, 1)),
+                                  physicsClientId=cid)
+    return p.createMultiBody(0, col, vis, list(centre), list(orn), physicsClientId=cid)
+
+
+def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: np.random.Generator) -> SimWorld:
+    """Create every static body of ``mission.world`` in client ``cid``."""
+    world = mission.world
+    sim = SimWorld(world=world)
+    tex_path = visuals.ground_texture_file(rng)
+    try:
+        tex = p.loadTexture(tex_path, physicsClientId=cid)
+    finally:
+        os.unlink(tex_path)
+
+    # ---- ground keys -------------------------------------------------------------------
+    grid = Grid.over(tuple(world.bounds), TILE_SIZE, MARGIN)
+    cx, cy = grid.centres()
+    depths: list[float] = []
+
+    def key_of(material: str, depth: float | None) -> int:
+        if material == "pit":
+            d = float(depth if depth is not None else PIT_DEPTH)
+            if d not in depths:
+                depths.append(d)
+            return PIT0 + depths.index(d)
+        return {"hard": HARD, "soft": SOFT, "collapsible": COLLAPSIBLE}[material]
+
+    keys = np.full(cx.shape, key_of(world.ground, None), dtype=np.int32)
+    for patch in world.patches:
+        inside = np.asarray(patch.area.contains(cx, cy))
+        keys[inside] = key_of(patch.ground, patch.depth)
+
+    def add_terrain(body, spec: MaterialSpec | None = None):
+        kw = {}
+        if spec is not None and spec.stiffness is not None:
+            kw = {"contactStiffness": spec.stiffness, "contactDamping": spec.damping}
+        p.changeDynamics(body, -1, lateralFriction=GROUND_FRICTION, **kw, physicsClientId=cid)
+        sim.terrain_bodies.add(body)
+        return body
+
+    for r in merge_rects(keys, grid):
+        (mx, my), (hx, hy) = r.centre, r.half
+        if r.key in (HARD, SOFT):
+            top = 0.0
+            spec = materials["soft" if r.key == SOFT else "hard"]
+        elif r.key == COLLAPSIBLE:
+            top = -VOID_DEPTH
+            spec = None
+        else:
+            top = -depths[r.key - PIT0]
+            spec = None
+        b = _box(p, cid, (mx, my, top - GROUND_THICKNESS / 2), (hx, hy, GROUND_THICKNESS / 2))
+        p.changeVisualShape(b, -1, textureUniqueId=tex, physicsClientId=cid)
+        add_terrain(b, spec)
+
+    # ---- collapsible crust ---------------------------------------------------------------
+    tiles = np.argwhere(keys == COLLAPSIBLE)
+    if len(tiles):
+        pos = np.stack([cx[tiles[:, 0], tiles[:, 1]], cy[tiles[:, 0], tiles[:, 1]]], axis=1)
+        spec = materials["collapsible"]
+        sim.crust = Crust.build(p, cid, pos, TILE_SIZE, CRUST_THICKNESS, spec, tex)
+        for b in sim.crust.bodies:
+            sim.terrain_bodies.add(b)
+
+    # ---- relief ---------------------------------------------------------------------------
+    for k, rel in enumerate(world.relief):
+        rgba = tuple(rel.color) + (1.0,) if rel.color is not None else None
+        if rel.kind == "ramp":
+            x0, y0, x1, y1 = rel.area.box
+            sim.ramps.append((x0, y0, x1, y1, rel.rise, rel.axis))
+            along_x = rel.axis in ("x", "-x")
+            length = (x1 - x0) if along_x else (y1 - y0)
+            width = (y1 - y0) if along_x else (x1 - x0)
+            ang = math.atan2(rel.rise, length)
+            t = 0.3
+            # rotation that tilts the slab's top up towards +axis
+            if rel.axis == "x":
+                orn = p.getQuaternionFromEuler([0, -ang, 0])
+                n = (-math.sin(ang), 0.0, math.cos(ang))
+            elif rel.axis == "-x":
+                orn = p.getQuaternionFromEuler([0, ang, 0])
+                n = (math.sin(ang), 0.0, math.cos(ang))
+            elif rel.axis == "y":
+                orn = p.getQuaternionFromEuler([ang, 0, 0])
+                n = (0.0, -math.sin(ang), math.cos(ang))
+            else:
+                orn = p.getQuaternionFromEuler([-ang, 0, 0])
+                n = (0.0, math.sin(ang), math.cos(ang))
+            top = ((x0 + x1) / 2, (y0 + y1) / 2, rel.rise / 2)
+            centre = tuple(top[i] - n[i] * t / 2 for i in range(3))
+            half_len = length / (2 * math.cos(ang))
+            half = (half_len, width / 2, t / 2) if along_x else (width / 2, half_len, t / 2)
+            b = _box(p, cid, centre, half, rgba or (0.55, 0.5, 0.45, 1), orn)
+            if rgba is None:
+                p.changeVisualShape(b, -1, textureUniqueId=tex, physicsClientId=cid)
+            add_terrain(b)
+        elif rel.kind == "block":
+            sim.blocks.append((rel.area, rel.height))
+            bgrid = Grid.over(rel.area.bounds(), 0.05)
+            bx, by = bgrid.centres()
+            inside = np.asarray(rel.area.contains(bx, by)).astype(np.int32)
+            for r in merge_rects(inside, bgrid, skip=0):
+                (mx, my), (hx, hy) = r.centre, r.half
+                add_terrain(_box(p, cid, (mx, my, rel.height / 2), (hx, hy, rel.height / 2),
+                                 rgba or (0.5, 0.48, 0.45, 1)))
+        else:  # rocks
+            for b in _rocks(p, cid, rel, rng, rgba):
+                add_terrain(b)
+
+    # ---- covers -----------------------------------------------------------------------------
+    plants = SEMANTIC_CLASSES.index("plants")
+    water = SEMANTIC_CLASSES.index("water")
+    for patch in world.patches:
+        if patch.cover == "none":
+            continue
+        pgrid = Grid.over(patch.area.bounds(), 0.05)
+        px, py = pgrid.centres()
+        inside = np.asarray(patch.area.contains(px, py)).astype(np.int32)
+        rects = [(r.x0, r.y0, r.x1, r.y1) for r in merge_rects(inside, pgrid, skip=0)]
+        if patch.cover == "water":
+            V, I = visuals.quads_mesh(rects, sim.surface_height, visuals.WATER_LIFT)
+            for b in visuals._mesh_bodies(p, cid, V, I, visuals.WATER_RGBA):
+                sim.body_class[b] = water
+        else:
+            V, I = visuals.quads_mesh(rects, sim.surface_height, visuals.UNDERGROWTH_LIFT)
+            for b in visuals._mesh_bodies(p, cid, V, I, visuals.UNDERGROWTH):
+                sim.body_class[b] = plants
+            for rgba, (V, I) in zip(visuals.PLANT_GREENS, visuals.plant_blades(patch.area, rng, sim.surface_height)):
+                for b in visuals._mesh_bodies(p, cid, V, I, rgba):
+                    sim.body_class[b] = plants
+    return sim
+
+
+def _rocks(p, cid, rel, rng, rgba) -> list[int]:
+    """A seeded field of spheres and boxes up to ``rel.height`` (m), batched by size."""
+    x0, y0, x1, y1 = rel.area.bounds()
+    n = int(rng.poisson(ROCK_DENSITY * (x1 - x0) * (y1 - y0)))
+    xs = rng.uniform(x0, x1, n)
+    ys = rng.uniform(y0, y1, n)
+    keep = np.asarray(rel.area.contains(xs, ys))
+    xs, ys = xs[keep], ys[keep]
+    bodies: list[int] = []
+    if len(xs) == 0:
+        return bodies
+    h = rel.height
+    size_bucket = rng.integers(0, 3, len(xs))
+    kind = rng.integers(0, 2, len(xs))
+    greys = ((0.45, 0.43, 0.4, 1), (0.55, 0.52, 0.48, 1), (0.38, 0.36, 0.34, 1))
+    for sb in range(3):
+        top = h * (0.45 + 0.275 * sb)  # 45%, 72%, 100% of the height
+        for kd in range(2):
+            sel = (size_bucket == sb) & (kind == kd)
+            if not sel.any():
+                continue
+            colour = list(rgba or greys[sb])
+            if kd == 0:  # half-buried sphere
+                r = max(top * 0.8, 0.01)
+                col = p.createCollisionShape(p.GEOM_SPHERE, radius=r, physicsClientId=cid)
+                vis = p.createVisualShape(p.GEOM_SPHERE, radius=r, rgbaColor=colour, physicsClientId=cid)
+                zc = top - r
+                orn = (0, 0, 0, 1)
+            else:  # box
+                half = (top * 0.7, top * 0.5, top / 2)
+                col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
+                vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=colour, physicsClientId=cid)
+                zc = top / 2
+                orn = p.getQuaternionFromEuler([0, 0, 0.4 * sb + 0.3])
+            pts = [[float(x), float(y), zc] for x, y in zip(xs[sel], ys[sel])]
+            ids = p.createMultiBody(0, col, vis, pts[0], orn, batchPositions=pts, physicsClientId=cid)
+            bodies.extend(ids if isinstance(ids, (list, tuple)) else [ids])
+    return bodies

@@ -1,0 +1,133 @@
+"""The ``nearest`` probe planner on hand-made regions (paper 5.3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from terraprobe.errors import NoProbePointError
+from terraprobe.plugins.planners import NearestParams, NearestProbePlanner, downsample
+
+from .helpers import make_costmap
+
+RES = 0.05
+
+
+def world(nx=120, ny=80):
+    """12 m x 4 m of free ground at 0.05 m, origin (0, -2)."""
+    return np.ones((nx, ny), dtype=np.float32)
+
+
+def region_box(cm, x0, x1, y0, y1):
+    xs, ys = cm.geometry.cell_centres()
+    inside = (xs >= x0) & (xs <= x1) & (ys >= y0) & (ys <= y1)
+    return inside, np.stack([xs[inside], ys[inside]], axis=1)
+
+
+def setup(x0=3.0, x1=4.0, y0=-0.5, y1=0.5, cost=None):
+    cost = world() if cost is None else cost
+    cm0 = make_costmap(cost, resolution=RES, origin=(0.0, -2.0))
+    mask, cells = region_box(cm0, x0, x1, y0, y1)
+    cm = make_costmap(cost, resolution=RES, origin=(0.0, -2.0), questionable=mask)
+    return cm, cells
+
+
+def test_downsample_keeps_one_member_per_voxel():
+    pts = np.array([[0.01, 0.01], [0.05, 0.05], [0.19, 0.02], [0.25, 0.05], [0.31, 0.15]])
+    out = downsample(pts, 0.2)
+    assert len(out) == 2
+    for p in out:
+        assert any(np.allclose(p, q) for q in pts)  # members, not centroids
+    assert downsample(np.zeros((0, 2)), 0.2).shape == (0, 2)
+
+
+def test_nearest_point_faces_the_robot():
+    cm, cells = setup()
+    target = NearestProbePlanner().plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
+    px, py = target.point
+    assert 3.0 <= px <= 3.2 and abs(py) <= 0.15  # the region's near edge, on the robot's side
+    sx, sy = target.stand
+    d = np.hypot(px - sx, py - sy)
+    assert 0.4 - 1e-9 <= d <= 0.8 + 1e-9
+    assert sx < 3.0 - 0.35  # the footprint stays off the region
+    assert target.distance == pytest.approx(np.hypot(sx - 1.0, sy))
+    # the chosen point is the nearest candidate that has a stand
+    cands = downsample(cells, 0.2, cm.geometry.origin)
+    nearest = np.min(np.linalg.norm(cands - (1.0, 0.0), axis=1))
+    assert np.hypot(px - 1.0, py) == pytest.approx(nearest, abs=0.05)
+
+
+def test_robot_already_in_reach_stays_put():
+    cm, cells = setup()
+    target = NearestProbePlanner().plan(cells, (2.4, 0.0), (0.4, 0.8), cm)
+    assert target.distance == pytest.approx(0.0)
+    assert target.stand == pytest.approx((2.4, 0.0))
+
+
+def test_blocked_side_uses_another_side():
+    cost = world()
+    cost[:56, :] = np.inf  # lethal up to x = 2.8: the robot's side of the region is blocked
+    cm, cells = setup(cost=cost)
+    target = NearestProbePlanner().plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
+    sx, sy = target.stand
+    # stand cells are checked at their centres: allow half a cell of rounding
+    assert sx >= 2.8 + 0.35 - RES
+    assert abs(sy) > 0.475 + 0.35 - RES or sx > 4.0 + 0.35 - RES  # from above, below or behind
+
+
+def test_unreachable_region_raises():
+    cost = world()
+    cm, cells = setup(cost=cost)
+    lethal = cost.copy()
+    mask, _ = region_box(cm, 1.5, 5.5, -1.5, 1.5)
+    lethal[mask] = np.inf
+    lethal[np.asarray(cm.questionable)] = 1.0  # the region itself is fine, everything around lethal
+    cm2 = make_costmap(lethal, resolution=RES, origin=(0.0, -2.0), questionable=cm.questionable)
+    with pytest.raises(NoProbePointError, match="standable"):
+        NearestProbePlanner().plan(cells, (0.5, 0.0), (0.4, 0.8), cm2)
+
+
+def test_big_region_interior_only_edge_points_reachable():
+    cm, cells = setup(x0=3.0, x1=8.0, y0=-1.5, y1=1.5)
+    target = NearestProbePlanner().plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
+    assert target.point[0] < 3.0 + 0.8 - 0.35 + 0.2  # reach minus footprint, plus a voxel
+
+
+def test_unknown_ground_is_not_standable():
+    cost = world()
+    cm, cells = setup()
+    unknown = np.zeros(cost.shape, bool)
+    unknown[:58, :] = True  # nothing observed up to x = 2.9
+    cm2 = make_costmap(cost, resolution=RES, origin=(0.0, -2.0), unknown=unknown, questionable=cm.questionable)
+    target = NearestProbePlanner().plan(cells, (1.0, 0.0), (0.4, 0.8), cm2)
+    assert target.stand[0] >= 2.9 + 0.35 - 1e-9 or abs(target.stand[1]) > 0.85
+
+
+def test_empty_region_and_bad_reach():
+    cm, cells = setup()
+    with pytest.raises(NoProbePointError):
+        NearestProbePlanner().plan(np.zeros((0, 2)), (1.0, 0.0), (0.4, 0.8), cm)
+    with pytest.raises(ValueError):
+        NearestProbePlanner().plan(cells, (1.0, 0.0), (0.8, 0.4), cm)
+
+
+def test_path_metric_avoids_points_behind_a_wall():
+    cost = world()
+    # a wall at x = 2.0 .. 2.2 from y = -2 to y = 1.4: the near side is reachable only round it
+    cost[40:44, :68] = np.inf
+    cm, cells = setup(x0=2.6, x1=3.6, y0=-1.6, y1=1.0, cost=cost)
+    robot = (1.0, -1.2)
+    euclid = NearestProbePlanner().plan(cells, robot, (0.4, 0.8), cm)
+    path = NearestProbePlanner(NearestParams(metric="path")).plan(cells, robot, (0.4, 0.8), cm)
+    assert euclid.point != path.point
+    assert path.point[1] > euclid.point[1]  # toward the wall's open end
+
+
+def test_params_validate():
+    import pydantic
+
+    with pytest.raises(pydantic.ValidationError):
+        NearestParams(spacing=0)
+    with pytest.raises(pydantic.ValidationError):
+        NearestParams(radius=0.3)
+    assert NearestParams().spacing == 0.2 and NearestParams().footprint_radius == 0.35
