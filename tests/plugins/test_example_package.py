@@ -1,0 +1,58 @@
+"""The example third-party package installs with pip and registers through its entry point."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLE = ROOT / "examples" / "terraprobe-example"
+
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(importlib.util.find_spec("pip") is None, reason="pip is not available in this environment"),
+    pytest.mark.skipif(importlib.util.find_spec("setuptools") is None, reason="setuptools is needed to build the example"),
+]
+
+PROBE = """
+import json
+from terraprobe.plugin_manager import load_registry
+reg = load_registry()
+print(json.dumps([[c.kind, c.name, c.distribution] for c in reg.all()]))
+"""
+
+
+def _run(*args, env=None):
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=300, env=env)
+
+
+def test_pip_install_registers_three_components():
+    install = _run("-m", "pip", "install", "--no-deps", "--no-build-isolation", "--no-input", "-q", "-e", str(EXAMPLE))
+    if install.returncode != 0 and ("No matching distribution" in install.stderr or "network" in install.stderr.lower()):
+        pytest.skip(f"pip could not install offline: {install.stderr[-300:]}")
+    assert install.returncode == 0, install.stderr
+    env = {k: v for k, v in os.environ.items() if k != "TERRAPROBE_DISABLE_PLUGIN_AUTOLOAD"}
+    out = _run("-c", PROBE, env=env)
+    assert out.returncode == 0, out.stderr
+    listed = {(k, n): d for k, n, d in json.loads(out.stdout.strip().splitlines()[-1])}
+    assert listed[("segmenter", "threshold")] == "terraprobe-example"
+    assert listed[("path_planner", "straight")] == "terraprobe-example"
+    assert listed[("force_sensor", "constant")] == "terraprobe-example"
+    # the built-ins still win their names and keep their distribution
+    assert listed[("path_planner", "dijkstra")] == "terraprobe"
+
+    # TERRAPROBE_DISABLE_PLUGIN_AUTOLOAD=1 loads only the built-ins
+    off = _run("-c", PROBE, env={**env, "TERRAPROBE_DISABLE_PLUGIN_AUTOLOAD": "1"})
+    assert off.returncode == 0, off.stderr
+    names = {n for _, n, _ in json.loads(off.stdout.strip().splitlines()[-1])}
+    assert "straight" not in names and "dijkstra" in names
+
+    # and the example's own tests pass against the installed package
+    own = _run("-m", "pytest", "-q", "-p", "no:cacheprovider", str(EXAMPLE / "tests"))
+    assert own.returncode == 0, own.stdout[-2000:] + own.stderr[-2000:]
