@@ -23,15 +23,15 @@ import numpy as np
 
 from terraprobe.rig import ArmPhase
 
-PRESS_TRAVEL = 0.03  # m past first contact (the pre-defined motion's depth)
+PRESS_TRAVEL = 0.04  # m past first contact (the pre-defined motion's depth)
 OVERTRAVEL = 0.10  # m below the feet's ground the tip may go when it finds nothing
 CONTACT_N = 4.0  # N, first-contact threshold
 TIP_SPEED = 0.3  # m/s, tip speed while pressing
 HOVER = 0.10  # rad above the predicted contact angle where pressing starts
 STOW = (0.0, -0.25, 0.0)  # yaw, pitch, extension (rad, rad, m)
-LEAN = 0.10  # m, trunk shift towards the target while probing
+LEAN = 0.20  # m, trunk shift towards the target while probing
 SETTLE = 0.3  # s after contact before a stalled press counts as done
-TIPPING_MARGIN = 0.85  # fraction of the tipping force the press may use
+TIPPING_MARGIN = 0.95  # fraction of the tipping force the press may use
 
 
 def tipping_limit(mass: float, com_xy: np.ndarray, feet_xy: np.ndarray, tip_xy: np.ndarray) -> float:
@@ -156,7 +156,7 @@ class ProbeArmFSM:
                 stalled = now - self._contact_t > SETTLE and abs(qd_pitch) < 0.05
                 done = reached or stalled or now - self._contact_t > 1.0
             else:
-                done = q[1] >= self._theta_end - 0.003
+                done = q[1] >= self._theta_end - 0.01 or (now - self._t0 > 0.5 and abs(qd_pitch) < 0.02)
                 if done:
                     self.detail = "no contact"
             if done or now - self._t0 > 2.5:

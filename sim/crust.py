@@ -26,6 +26,10 @@ class Crust:
     capacity: float
     loads: dict[int, float] = field(default_factory=dict)
     removed: list[int] = field(default_factory=list)
+    alive: set[int] = field(default_factory=set)
+
+    def __post_init__(self) -> None:
+        self.alive = set(self.bodies)
 
     @classmethod
     def build(cls, p, cid, centres: np.ndarray, size: float, thickness: float, spec, texture: int) -> "Crust":
@@ -60,5 +64,6 @@ class Crust:
         for b in broken:
             self.p.removeBody(b, physicsClientId=self.cid)
             self.loads.pop(b)
+            self.alive.discard(b)
             self.removed.append(b)
         return broken

@@ -46,8 +46,10 @@ class TrotGait:
     def moving(self) -> bool:
         return self.blend > 0.0
 
-    def update(self, dt: float, forward: float, yaw_rate: float, roll: float, pitch: float) -> np.ndarray:
-        """Advance by ``dt`` (s) for a command (m/s, rad/s) and trunk attitude (rad)."""
+    def update(self, dt: float, forward: float, yaw_rate: float, roll: float, pitch: float,
+               shift: np.ndarray | None = None) -> np.ndarray:
+        """Advance by ``dt`` (s) for a command (m/s, rad/s) and trunk attitude (rad); ``shift``
+        (m, base frame) moves the trunk over the feet (the feet move by ``-shift``)."""
         p = self.p
         want = abs(forward) > 1e-3 or abs(yaw_rate) > 1e-3
         step = dt / p.ramp_time
@@ -72,5 +74,8 @@ class TrotGait:
         # level the trunk: a leg under the low side gets longer
         level = p.level_gain * (HIP_XY[:, 0] * np.sin(pitch) - HIP_XY[:, 1] * np.sin(roll))
         z = -p.height + lift - level
+        if shift is not None:
+            x = x - shift[0]
+            y = y - shift[1]
         feet = np.stack([x, y, z], axis=1)
         return leg_ik(feet).reshape(-1)

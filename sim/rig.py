@@ -38,7 +38,7 @@ from terraprobe.sim.arm import LEAN, STOW, ProbeArmFSM, tipping_limit
 from terraprobe.sim.crust import TAU as LOAD_TAU
 from terraprobe.sim.gait import GaitParams, TrotGait
 from terraprobe.sim.materials import resolve_materials
-from terraprobe.sim.robot import ARM_BASE_LEN, ARM_MOUNT, ARM_TIP_RADIUS, FOOT_RADIUS, LEGS, ArmGeometry, write_urdf
+from terraprobe.sim.robot import ARM_BASE_LEN, ARM_MOUNT, FOOT_RADIUS, LEGS, ArmGeometry, write_urdf
 from terraprobe.sim.world import build_world
 from terraprobe.types import Fall, ForceSample, Pose2D, RGBDFrame, RobotState
 
@@ -49,7 +49,6 @@ CAMERA_MOUNT = (0.33, 0.0, 0.04)
 FALL_TILT = 0.6  # rad
 FALL_HEIGHT = 0.22  # m, trunk COM above the nominal ground
 SAMPLE_BUFFER_S = 30.0  # s of tip samples kept
-OVERTRAVEL_HEIGHT = 0.10
 
 
 class PybulletRig(Rig):
@@ -133,8 +132,10 @@ class PybulletRig(Rig):
         # settle onto the feet before the mission clock starts
         for _ in range(int(0.5 / self._dt)):
             self._physics_step(control=self._steps % prm.control_decimation == 0, record=False)
+        self._steps_offset = self._steps
         self._t = 0.0
         self._fall = None
+        self._samples.clear()
 
     # ------------------------------------------------------------------------------- clock
     @property
@@ -169,11 +170,7 @@ class PybulletRig(Rig):
                                   p.WORLD_FRAME, physicsClientId=c)
         p.stepSimulation(physicsClientId=c)
         self._steps += 1
-        self._t = self._steps * self._dt if record else 0.0
-        if not record:
-            self._steps_offset = self._steps
-        else:
-            self._t = (self._steps - self._steps_offset) * self._dt
+        self._t = (self._steps - self._steps_offset) * self._dt
         self._pose = p.getBasePositionAndOrientation(rid, physicsClientId=c)
         self._read_contacts()
         if record and self._arm.phase is not ArmPhase.STOWED:
@@ -192,6 +189,7 @@ class PybulletRig(Rig):
         tip = 0.0
         feet = [0.0, 0.0, 0.0, 0.0]
         tiles: dict[int, float] = {}
+        on_crust: dict[int, list] = {}
         crust = self.world.crust
         alive = crust.alive if crust is not None else ()
         toes = self._toes
@@ -207,8 +205,16 @@ class PybulletRig(Rig):
             elif link in self._fall_links and other in self.world.terrain_bodies:
                 self._trunk_contact = True
             if other in alive:
-                tiles[other] = tiles.get(other, 0.0) + fn
+                load, touched = on_crust.setdefault(link, [0.0, set()])
+                on_crust[link][0] = load + fn
+                touched.add(other)
         self._tip_force = tip
+        if on_crust:
+            # a link's whole load bears on every tile it touches: a foot or the tip on a tile
+            # corner breaks the crust as surely as in a tile's middle
+            for load, touched in on_crust.values():
+                for b in touched:
+                    tiles[b] = tiles.get(b, 0.0) + load
         if crust is not None and (tiles or crust.loads):
             crust.update(tiles, self._dt)
         a = min(1.0, self._dt / LOAD_TAU)
@@ -238,7 +244,7 @@ class PybulletRig(Rig):
         dt = self._dt * self.params.control_decimation
         roll, pitch, yaw = p.getEulerFromQuaternion(orn)
         # lean towards the probe target while the arm is out
-        step = 0.25 * dt
+        step = 0.4 * dt  # m per tick at 0.4 m/s
         d = self._shift_goal - self._shift
         n = float(np.linalg.norm(d))
         move = d if n <= step else d * (step / n)
@@ -413,5 +419,3 @@ class PybulletRig(Rig):
         except Exception:
             pass
 
-
-_ = (ARM_TIP_RADIUS, OVERTRAVEL_HEIGHT)

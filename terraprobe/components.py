@@ -32,8 +32,13 @@ def validate_params(
     raw: Mapping[str, Any] | None,
     locator: "Locator | None" = None,
     loc: Sequence[str | int] = (),
+    base_dir: str | None = None,
 ) -> tuple[Any, list["Problem"]]:
-    """Validate ``with:`` against the component's ``Params``; return (params, problems)."""
+    """Validate ``with:`` against the component's ``Params``; return (params, problems).
+
+    ``base_dir`` (the mission file's folder) reaches the model as pydantic validation context,
+    so parameters that name files resolve next to the mission.
+    """
     from terraprobe.loader import Locator, pydantic_problems
 
     locator = locator or Locator(f"{component.kind} {component.name!r}")
@@ -45,7 +50,7 @@ def validate_params(
             return None, [locator.problem(tuple(loc) + (key,), f"{component.kind} {component.name!r} takes no parameters, found {key!r}")]
         return {}, []
     try:
-        return model.model_validate(raw), []
+        return model.model_validate(raw, context={"base_dir": base_dir}), []
     except pydantic.ValidationError as exc:
         return None, pydantic_problems(exc, locator, tuple(loc), model)
     except Exception as exc:  # a broken Params model is the plugin's fault: name it, no traceback
@@ -64,7 +69,7 @@ def create(
     from terraprobe.errors import MissionError
 
     component = registry.get(kind, name)
-    params, problems = validate_params(component, raw_params)
+    params, problems = validate_params(component, raw_params, base_dir=context.base_dir)
     if problems:
         raise MissionError(problems)
     label = f"{component.plugin}:{kind} {name!r}"

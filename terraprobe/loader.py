@@ -293,6 +293,12 @@ def cross_checks(mission: Mission, locator: Locator) -> list[Problem]:
 
 
 # --------------------------------------------------------------------------- registry checks
+def mission_dir(source: str) -> str | None:
+    """The folder of a mission file (where relative file parameters resolve), if it is a file."""
+    path = Path(source)
+    return str(path.resolve().parent) if path.is_file() else None
+
+
 def plugin_problems(mission: Mission, registry: "Registry", locator: Locator) -> list[Problem]:
     """Each ``plugins.<kind>.use`` names a registered plugin; its ``with:`` passes its Params."""
     from terraprobe.components import validate_params
@@ -305,7 +311,7 @@ def plugin_problems(mission: Mission, registry: "Registry", locator: Locator) ->
             problems.append(locator.problem(("plugins", kind, "use"), unknown_name_message(ref.use, registry.names(kind))))
             continue
         component = registry.components[kind][ref.use]
-        problems.extend(validate_params(component, ref.with_, locator, ("plugins", kind, "with"))[1])
+        problems.extend(validate_params(component, ref.with_, locator, ("plugins", kind, "with"), mission_dir(locator.source))[1])
     return problems
 
 

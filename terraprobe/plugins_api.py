@@ -37,6 +37,7 @@ class PluginContext:
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     clock: Callable[[], float] = field(default=lambda: 0.0)
     services: Any = None
+    base_dir: str | None = None  # the mission file's folder: relative file parameters resolve here
     extras: dict[str, Any] = field(default_factory=dict)
 
 

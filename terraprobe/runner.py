@@ -91,7 +91,9 @@ class MissionRunner:
         mission = self.mission
         py_trees.blackboard.Blackboard.clear()
         rng = np.random.default_rng(mission.seed)
-        context = PluginContext(mission=mission, seed=mission.seed, rng=rng)
+        from terraprobe.loader import mission_dir
+
+        context = PluginContext(mission=mission, seed=mission.seed, rng=rng, base_dir=mission_dir(self.loaded.source))
         ref = mission.plugins.rig
         self.rig = create(self.registry, "rig", ref.use, ref.with_, context)
         context.rig = self.rig

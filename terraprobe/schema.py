@@ -249,6 +249,15 @@ class Expect(Strict):
     avoided: list[PatchName] = Field(default_factory=list)  # patches the robot never enters
     collapsibility: dict[PatchName, Band] = Field(default_factory=dict)  # patch -> [C min, C max]
 
+    @field_validator("collapsibility")
+    @classmethod
+    def _bands(cls, bands: dict[str, list[float]]) -> dict[str, list[float]]:
+        # an inverted band could never be met: say so instead of failing every run
+        for name, (low, high) in bands.items():
+            if low > high:
+                raise ValueError(f"the band for {name!r} must be [min, max] with min <= max, found {[low, high]}")
+        return bands
+
 
 class Mission(Strict):
     """A whole mission file."""

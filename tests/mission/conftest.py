@@ -70,6 +70,11 @@ tree:
     - {retry: walk, attempts: 3, child: walk_to_goal}
     - {subtree: default}
 limits: {sim_time: 300, rate: 5.0}
+expect:
+  outcome: reached
+  probed: [bush, pond]
+  avoided: [bush]
+  collapsibility: {bush: [0.8, 1.0]}
 """
 
 

@@ -98,6 +98,9 @@ CASES = [
     Case("unknown-cover", 11, "world.patches[0].cover", "expected 'none', 'plants' or 'water', found 'grass'", edit("cover: plants", "cover: grass")),
     Case("unknown-relief-kind", 23, "world.relief[1].kind", "'ramp', 'rocks' or 'block'", edit("kind: rocks", "kind: hill")),
     Case("unknown-robot-model", 28, "robot.model", "expected 'aliengo'", edit("model: aliengo", "model: spot")),
+    Case("expect-unknown-patch", 57, "expect.probed[1]", "expected a patch name (bush, pond, mud), found 'pnod'", edit("probed: [bush, pond]", "probed: [bush, pnod]")),
+    Case("expect-band-inverted", 59, "expect.collapsibility", "must be [min, max] with min <= max", edit("{bush: [0.8, 1.0]}", "{bush: [1.0, 0.8]}")),
+    Case("expect-unknown-outcome", 56, "expect.outcome", "'reached', 'fell', 'no_path'", edit("outcome: reached", "outcome: arrived")),
     # ---------------------------------------------------------------- plugins (registry)
     Case("unknown-plugin-name", 33, "plugins.segmenter.use", "found 'hvs' (did you mean 'hsv'?)", edit("{use: hsv}", "{use: hvs}")),
     Case("python-import-path-as-plugin", 34, "plugins.path_planner.use", "expected one of: dijkstra; found 'os.system'", edit("{use: dijkstra}", "{use: os.system}")),
@@ -316,6 +319,7 @@ def test_every_cross_key_plugin_and_tree_problem_is_reported(base_text, tmp_path
     expected = [
         (13, "world.patches[1].name"), (31, "goal.position"), (33, "plugins.segmenter.use"),
         (36, "plugins.force_sensor.with.noise_std"), (50, "tree.children[0]"), (52, "tree.children[2].attempts"),
+        (57, "expect.probed[1]"),  # the renamed patch 'pond' no longer exists
     ]
     for line, key in expected:
         assert f"{path}:{line}: {key}:" in out, out
@@ -338,3 +342,34 @@ def test_bad_command_line_exits_2(capsys):
         cli.main(["validate"])
     assert info.value.code == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- the real built-ins
+def _real_registry_with(kind: str, name: str, param: str):
+    from terraprobe.components import params_model
+    from terraprobe.plugin_manager import load_registry
+
+    registry = load_registry(autoload=False)
+    component = registry.components[kind].get(name)
+    model = params_model(component) if component else None
+    if model is None or param not in model.model_fields:
+        pytest.skip(f"the built-in {kind} {name!r} does not (yet) take {param!r}")
+    return registry
+
+
+def test_builtin_plugin_parameters_through_the_cli(tmp_path, capsys, monkeypatch):
+    """The same rules with the real registry: the built-in force sensor validates its own ``with:``."""
+    _real_registry_with("force_sensor", "sim", "noise_std")
+    from terraprobe.loader import bundled_missions
+
+    monkeypatch.setenv("TERRAPROBE_DISABLE_PLUGIN_AUTOLOAD", "1")
+    text = bundled_missions()["plants-on-soft-soil"].read_text()
+    assert "noise_std: 1.5" in text
+    line = next(i for i, l in enumerate(text.splitlines(), 1) if "noise_std: 1.5" in l)
+    path = tmp_path / "bad-sensor.yaml"
+    path.write_text(text.replace("noise_std: 1.5", "nosie_std: 1.5").replace("{use: oracle}", "{use: hvs}"))
+    assert cli.main(["validate", str(path), "--set", "plugins.path_planner.with.no_such_param=1"]) == 2
+    out = capsys.readouterr().out
+    assert f"{path}:{line}: plugins.force_sensor.with.nosie_std: unknown key 'nosie_std' (did you mean 'noise_std'?)" in out
+    assert "plugins.segmenter.use: expected one of:" in out and "found 'hvs' (did you mean 'hsv'?)" in out
+    assert "--set plugins.path_planner.with.no_such_param=1:1: plugins.path_planner.with.no_such_param:" in out

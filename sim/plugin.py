@@ -1,0 +1,47 @@
+"""Registers the pybullet rig as ``pybullet`` (plugin API 1). Imports no pybullet at import time."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from terraprobe.hookspecs import hookimpl
+
+
+class PybulletRigFactory:
+    """``factory(params, context)`` -> :class:`terraprobe.sim.rig.PybulletRig`."""
+
+    class Params(BaseModel):
+        """``plugins.rig.with`` parameters of the pybullet rig."""
+
+        model_config = ConfigDict(extra="forbid")
+
+        camera_width: int = Field(320, ge=16, le=1920)  # px
+        camera_height: int = Field(240, ge=16, le=1080)  # px
+        camera_pitch_deg: float = Field(30.0, ge=0.0, le=90.0)  # deg below the trunk's x axis
+        physics_hz: float = Field(240.0, ge=100.0, le=2000.0)  # Hz
+        control_decimation: int = Field(2, ge=1, le=10)  # physics steps per gait/arm update
+        solver_iterations: int = Field(50, ge=5, le=500)
+        leg_kp: float = Field(0.3, gt=0.0, le=2.0)  # pybullet positionGain of the leg motors
+        depth_noise: bool = True  # D435 depth noise on the camera
+        force_noise_std: float = Field(0.0, ge=0.0, le=50.0)  # N, noise on raw tip samples
+        press_factor: float = Field(1.1, ge=1.0, le=2.0)  # press force limit / f_hard
+        hold_time: float = Field(1.0, gt=0.0, le=10.0)  # s, hold before "hold complete"
+        gui: bool = False
+
+    def __new__(cls, params=None, context=None):
+        from terraprobe.sim.rig import PybulletRig
+
+        if params is None:
+            params = cls.Params()
+        elif isinstance(params, dict):
+            params = cls.Params.model_validate(params)
+        mission = context.mission
+        seed = getattr(context, "seed", None)
+        if seed is None:
+            seed = mission.seed
+        return PybulletRig(mission, params, int(seed))
+
+
+@hookimpl
+def terraprobe_rigs():
+    return {"pybullet": PybulletRigFactory}
