@@ -27,7 +27,7 @@ class Perceive(MissionBehaviour):
                 )
         except PluginCallError as exc:
             return self.plugin_failed(exc)
-        services.mapper.integrate(frame, seg)
+        services.timed(services.mapper.integrate, frame, seg)
         services.mark_stood_on()
         services.invalidate()
         self.bb.frame = frame

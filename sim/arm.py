@@ -120,10 +120,11 @@ class ProbeArmFSM:
     def tick(self, now: float, q: tuple[float, float, float], qd_pitch: float, force: float,
              geometry, lean_done: bool, tipping: float) -> None:
         """``q``: measured (yaw, pitch, ext); ``geometry``: (bearing rad in the trunk frame,
-        horizontal distance from the shoulder m, shoulder height above the feet's ground m)."""
+        horizontal distance from the shoulder m, shoulder height above the feet's ground m,
+        the trunk's downward tilt along the bearing rad)."""
         ph = self.phase
         if ph is ArmPhase.AIMING:
-            bearing, dist, height = geometry
+            bearing, dist, height, tilt = geometry
             h = height - 0.02  # tip centre is one tip radius above the ground at contact
             length = math.hypot(dist, h)
             ext = length - self.base_len
@@ -131,9 +132,9 @@ class ProbeArmFSM:
                 self.phase = ArmPhase.FAULT
                 self.detail = f"arm cannot reach {dist:.2f} m at {height:.2f} m below the shoulder"
                 return
-            theta_c = math.atan2(h, dist)
+            theta_c = math.atan2(h, dist) - tilt  # joint angle: world angle less the trunk's tilt
             self._len, self._dist = length, dist
-            self._theta_end = math.asin(min((h + OVERTRAVEL) / length, 0.999))
+            self._theta_end = math.asin(min((h + OVERTRAVEL) / length, 0.999)) - tilt
             self.cmd = ArmCommand(bearing, theta_c - HOVER, ext, 4.0, 60.0)
             err = (abs(_wrap(q[0] - bearing)), abs(q[1] - (theta_c - HOVER)), abs(q[2] - ext))
             if lean_done and err[0] < 0.02 and err[1] < 0.03 and err[2] < 0.004:
@@ -147,7 +148,7 @@ class ProbeArmFSM:
             if self._contact_t is None and force > CONTACT_N:
                 self._contact_t = now
                 self._contact_pitch = q[1]
-                d = max(self._len * math.cos(q[1]), 0.1)
+                d = max(self._dist, 0.1)
                 self.cmd.pitch = min(q[1] + PRESS_TRAVEL / d, self._theta_end)
                 self.detail = "contact"
             done = False

@@ -266,7 +266,8 @@ class PybulletRig(Rig):
         geometry = None
         tipping = math.inf
         arm = self._arm
-        lean_done = bool(np.linalg.norm(self._shift_goal - self._shift) < 1e-6)
+        lin, _ = p.getBaseVelocity(rid, physicsClientId=c)
+        lean_done = bool(np.linalg.norm(self._shift_goal - self._shift) < 1e-6) and math.hypot(lin[0], lin[1]) < 0.02
         if arm.phase is ArmPhase.AIMING:
             R = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
             shoulder = np.asarray(pos) + R @ np.asarray(ARM_MOUNT)
@@ -276,7 +277,10 @@ class PybulletRig(Rig):
             rel = np.array([tx - shoulder[0], ty - shoulder[1]])
             cy, sy = math.cos(yaw), math.sin(yaw)
             bx, by = cy * rel[0] + sy * rel[1], -sy * rel[0] + cy * rel[1]
-            geometry = (math.atan2(by, bx), math.hypot(bx, by), shoulder[2] - ground)
+            bearing = math.atan2(by, bx)
+            # the trunk's tilt along the arm's direction (positive: that direction points down)
+            tilt = -math.asin(max(-1.0, min(1.0, R[2, 0] * math.cos(bearing) + R[2, 1] * math.sin(bearing))))
+            geometry = (bearing, math.hypot(bx, by), shoulder[2] - ground, tilt)
             if lean_done:
                 com = self._com()
                 tipping = tipping_limit(self.mass, com, np.array([t[:2] for t in toes]), np.array([tx, ty]))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import queue
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -96,6 +97,7 @@ class MissionServices:
     probes: list[dict] = field(default_factory=list)
     stood_on: np.ndarray | None = None  # cells the legs have carried the robot on
     call_timeout_s: float = PLUGIN_CALL_TIMEOUT_S
+    work_time_s: float = 0.0  # wall time spent in plugin calls and map updates (for benchmarks)
     _costmap: Costmap | None = None
     _worker: _Worker = field(default_factory=_Worker)
 
@@ -126,6 +128,7 @@ class MissionServices:
 
         Typed planning errors (NoPathError, NoProbePointError) pass through: they are outcomes.
         """
+        started = time.perf_counter()
         try:
             return self._worker.run(fn, args, self.call_timeout_s)
         except PlanningError:
@@ -134,6 +137,16 @@ class MissionServices:
             raise PluginCallError(f"{label} hung: {exc}") from None
         except Exception as exc:
             raise PluginCallError(f"{label} raised {type(exc).__name__}: {exc}") from exc
+        finally:
+            self.work_time_s += time.perf_counter() - started
+
+    def timed(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """Run core work (map updates) and count its wall time in ``work_time_s``."""
+        started = time.perf_counter()
+        try:
+            return fn(*args)
+        finally:
+            self.work_time_s += time.perf_counter() - started
 
     # --- maps --------------------------------------------------------------------------------
     def invalidate(self) -> None:
