@@ -60,6 +60,21 @@ class MissionBehaviour(py_trees.behaviour.Behaviour):
         self.services.abort(str(exc))
         return self.fail(str(exc))
 
+    def current_region(self) -> int | None:
+        """The blackboard's ``region`` under its current id (regions merge as they grow); falls
+        back to the region under the probe target; None when it is gone."""
+        regions = self.services.mapper.regions
+        rid = self.get("region")
+        if rid is not None:
+            resolved = regions.resolve(rid)
+            if resolved is not None:
+                return resolved
+        target = self.get("target") if "target" in self.reads else None
+        if target is not None:
+            found = int(regions.at(target.point))
+            return found or None
+        return None
+
     def get(self, key: str, default: Any = None) -> Any:
         """A blackboard value, or ``default`` when the key was never written."""
         try:

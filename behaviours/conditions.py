@@ -49,7 +49,7 @@ class RegionUnprobed(MissionBehaviour):
     reads = ("region",)
 
     def update(self) -> Status:
-        rid = self.get("region")
+        rid = self.current_region()
         if rid is None:
             return self.fail("no region")
         known = self.services.mapper.regions.info(rid).collapsibility is not None

@@ -72,7 +72,7 @@ class DetectQuestionable(MissionBehaviour):
             ids = np.unique(region_layer[cells[:, 0], cells[:, 1]])
             for rid in ids[ids > 0]:
                 rid = int(rid)
-                if rid in services.avoid_regions:
+                if rid in {services.mapper.regions.resolve(a) for a in services.avoid_regions}:
                     continue
                 if services.mapper.regions.info(rid).collapsibility is None:
                     self.bb.region = rid

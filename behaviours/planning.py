@@ -49,7 +49,7 @@ class SelectProbePoint(MissionBehaviour):
 
     def update(self) -> Status:
         services = self.services
-        rid = self.get("region")
+        rid = self.current_region()
         if rid is None:
             return self.fail("no region to probe")
         cells = services.mapper.regions.cells(rid)

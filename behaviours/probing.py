@@ -98,7 +98,7 @@ class EstimateCollapsibility(MissionBehaviour):
         samples = self.get("samples") or []
         force, n = sliding_window_mean(samples, services.mission.probing.window)
         target = self.get("target")
-        rid = self.get("region")
+        rid = self.current_region()
         at = [round(float(v), 3) for v in target.point] if target is not None else None
         truth = services.rig.ground_truth(*target.point) if target is not None else None
         record = {
@@ -129,11 +129,11 @@ class EstimateCollapsibility(MissionBehaviour):
 class UpdateMap(MissionBehaviour):
     """Fuse the probe's C into every cell of the region (now and as it grows) (SUCCESS)."""
 
-    reads = ("probe", "region")
+    reads = ("probe", "region", "target")
 
     def update(self) -> Status:
         probe = self.get("probe")
-        rid = self.get("region")
+        rid = self.current_region()
         if probe is None or probe.get("collapsibility") is None or rid is None:
             return self.fail("no valid probe to apply")
         self.services.mapper.apply_probe(rid, probe["collapsibility"])
@@ -159,10 +159,10 @@ class RetractArm(MissionBehaviour):
 class AvoidRegion(MissionBehaviour):
     """Mark ``region`` to be avoided (lethal) when it could not be probed (SUCCESS)."""
 
-    reads = ("region",)
+    reads = ("region", "target")
 
     def update(self) -> Status:
-        rid = self.get("region")
+        rid = self.current_region()
         if rid is None:
             return self.fail("no region")
         self.services.avoid_regions[rid] = "could not be probed"

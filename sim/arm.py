@@ -23,7 +23,7 @@ import numpy as np
 
 from terraprobe.rig import ArmPhase
 
-PRESS_TRAVEL = 0.04  # m past first contact (the pre-defined motion's depth)
+PRESS_TRAVEL = 0.03  # m past first contact (the pre-defined motion's depth)
 OVERTRAVEL = 0.10  # m below the feet's ground the tip may go when it finds nothing
 CONTACT_N = 4.0  # N, first-contact threshold
 TIP_SPEED = 0.3  # m/s, tip speed while pressing

@@ -3,7 +3,8 @@
 Every physics step the rig hands in the normal loads (N) its contacts put on crust tiles; each
 tile low-pass filters its load (time constant ``TAU``) and is removed once the filtered load
 exceeds the material's capacity. The filter lets a brief touchdown spike pass while a sustained
-stance load (or the probe's press) breaks the tile. Removed tiles leave a hole.
+stance load (or the probe's press) breaks the tile. Removed tiles leave a hole, and the edge of
+a hole crumbles: a tile next to a removed one carries only ``EDGE_FACTOR`` of the capacity.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 
 #: Low-pass time constant of a tile's load (s).
 TAU = 0.05
+EDGE_FACTOR = 0.5
 
 
 @dataclass
@@ -27,9 +29,12 @@ class Crust:
     loads: dict[int, float] = field(default_factory=dict)
     removed: list[int] = field(default_factory=list)
     alive: set[int] = field(default_factory=set)
+    cells: dict[int, tuple[int, int]] = field(default_factory=dict)  # body -> tile index
+    weak: set[int] = field(default_factory=set)  # tiles at the edge of a hole
 
     def __post_init__(self) -> None:
         self.alive = set(self.bodies)
+        self._at = {ij: b for b, ij in self.cells.items()}
 
     @classmethod
     def build(cls, p, cid, centres: np.ndarray, size: float, thickness: float, spec, texture: int) -> "Crust":
@@ -48,7 +53,9 @@ class Crust:
         for b in bodies:
             p.changeDynamics(b, -1, lateralFriction=1.0, **kw, physicsClientId=cid)
             p.changeVisualShape(b, -1, textureUniqueId=texture, physicsClientId=cid)
-        return cls(p, cid, bodies, float(spec.capacity))
+        ij = np.floor(np.asarray(centres) / size).astype(int)  # centres sit mid-cell
+        cells = {b: (int(i), int(j)) for b, (i, j) in zip(bodies, ij)}
+        return cls(p, cid, bodies, float(spec.capacity), cells=cells)
 
     def update(self, contact_loads: dict[int, float], dt: float) -> list[int]:
         """Filter this step's loads (tile body -> N); remove and return the tiles that gave way."""
@@ -60,10 +67,18 @@ class Crust:
                 self.loads.pop(b, None)
             else:
                 self.loads[b] = lp
-        broken = [b for b, lp in self.loads.items() if lp > self.capacity]
+        weak_cap = EDGE_FACTOR * self.capacity
+        broken = [b for b, lp in self.loads.items() if lp > (weak_cap if b in self.weak else self.capacity)]
         for b in broken:
             self.p.removeBody(b, physicsClientId=self.cid)
             self.loads.pop(b)
             self.alive.discard(b)
             self.removed.append(b)
+            i, j = self.cells.get(b, (None, None))
+            if i is not None:
+                for di in (-1, 0, 1):
+                    for dj in (-1, 0, 1):
+                        n = self._at.get((i + di, j + dj))
+                        if n is not None and n in self.alive:
+                            self.weak.add(n)
         return broken

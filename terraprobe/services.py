@@ -27,6 +27,10 @@ from terraprobe.terrain.costmap import Costmap
 #: a little wider. Lethal cells are inflated by it and the safety check tests it.
 FOOTPRINT_RADIUS = 0.3
 
+#: Ground known at the start beyond the footprint (m): the robot starts where it was placed, and
+#: the camera, looking ahead, cannot see the first half metre in front of its feet.
+START_CLEARANCE = 0.5
+
 #: A plugin call that takes longer than this is considered hung (s, wall clock: a hang is a
 #: property of the computer, not of the mission).
 PLUGIN_CALL_TIMEOUT_S = 30.0
@@ -103,7 +107,7 @@ class MissionServices:
 
     def __post_init__(self) -> None:
         self.stood_on = np.zeros(self.mapper.map.geometry.shape, dtype=bool)
-        self.mark_stood_on()
+        self.mark_stood_on(self.footprint_radius + START_CLEARANCE)
 
     # --- clock and events ------------------------------------------------------------------
     def now(self) -> float:
@@ -160,16 +164,18 @@ class MissionServices:
             if self.avoid_regions:
                 cm = cm.copy()  # the mapper's costmap is live: never write into it
                 region = self.mapper.map["region"]
-                avoid = np.isin(region, list(self.avoid_regions))
+                resolve = self.mapper.regions.resolve
+                avoid = np.isin(region, [r for r in map(resolve, self.avoid_regions) if r is not None])
                 cm.cost[avoid] = np.inf
                 cm.lethal |= avoid
             self._costmap = cm
         return self._costmap
 
-    def mark_stood_on(self) -> None:
-        """Cells under the feet are known ground: the legs carry the robot there."""
+    def mark_stood_on(self, radius: float | None = None) -> None:
+        """Cells under the feet (within ``radius`` m, default the footprint) are known ground:
+        the legs carry the robot there."""
         state = self.rig.state()
-        cells = footprint_cells(self.mapper.map.geometry, state.pose.xy, self.footprint_radius)
+        cells = footprint_cells(self.mapper.map.geometry, state.pose.xy, radius or self.footprint_radius)
         self.stood_on[cells[:, 0], cells[:, 1]] = True
 
     def footprint_problem(self, xy: np.ndarray) -> str | None:
@@ -192,8 +198,9 @@ class MissionServices:
             return "lethal ground"
         region = grid["region"][i, j]
         ids = {int(r) for r in np.unique(region) if r > 0}
+        avoided = {self.mapper.regions.resolve(r) for r in self.avoid_regions}
         for rid in ids:
-            if rid in self.avoid_regions:
+            if rid in avoided:
                 return f"avoided region {rid} ({self.avoid_regions[rid]})"
             if not self.policy.allow_questionable and self.mapper.regions.info(rid).collapsibility is None:
                 return f"questionable region {rid} not probed"

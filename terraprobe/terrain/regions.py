@@ -61,11 +61,21 @@ class Regions:
         self._regions: dict[int, Region] = {}
         self._next_id = 1
         self._reseed: set[int] = set()
+        self._merged_into: dict[int, int] = {}  # id of a region merged away -> the id it joined
 
     # --- queries -----------------------------------------------------------------------------
     def ids(self) -> list[int]:
         """Ids of the current regions, oldest first."""
         return sorted(self._regions)
+
+    def resolve(self, region_id: int) -> int | None:
+        """The current id of a region that may since have merged into an older one; None when it
+        has vanished (all its cells left the questionable classes)."""
+        seen = 0
+        while region_id in self._merged_into and seen < 10_000:
+            region_id = self._merged_into[region_id]
+            seen += 1
+        return region_id if region_id in self._regions else None
 
     def __contains__(self, region_id: int) -> bool:
         return region_id in self._regions
@@ -168,6 +178,7 @@ class Regions:
                     for other in sorted(ids - {target}):
                         changed = changed.union(self._merge(target, other, box, new))
                         alias[other] = target
+                        self._merged_into[other] = target
                         touched.add(target)
                     self._regions[target].box = self._regions[target].box.union(comp_box)
                 sub = lab[sl] == comp

@@ -1,0 +1,95 @@
+"""Depth back-projects onto the known surfaces; the truth image names plants and water."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from terraprobe.sim.camera import depth_sigma
+from terraprobe.types import SEMANTIC_CLASSES
+from tests.sim.helpers import back_project, make_rig, mission
+
+pytestmark = pytest.mark.sim
+
+BLOCK = [1.0, -0.3, 1.4, 0.3]
+
+
+@pytest.fixture(scope="module")
+def scene():
+    m = mission(
+        patches=[
+            {"name": "bush", "area": {"box": [1.2, 0.8, 3.0, 2.5]}, "cover": "plants"},
+            {"name": "pond", "area": {"circle": [2.0, -1.5, 0.8]}, "cover": "water"},
+        ],
+        relief=[{"area": {"box": BLOCK}, "kind": "block", "height": 0.2}],
+    )
+    rig = make_rig(m, seed=4)
+    yield rig
+    rig.close()
+
+
+def test_intrinsics_match_d435_fov(scene):
+    f = scene.frame()
+    k = f.intrinsics
+    assert (k.width, k.height) == (320, 240) and f.depth.shape == (240, 320) and f.rgb.shape == (240, 320, 3)
+    assert np.degrees(2 * np.arctan(k.width / 2 / k.fx)) == pytest.approx(69.0)
+    assert np.degrees(2 * np.arctan(k.height / 2 / k.fy)) == pytest.approx(42.0)
+
+
+def test_depth_lies_on_ground_and_block_top(scene):
+    f = scene.frame()
+    pts, v, u = back_project(f)
+    x, y, z = pts.T
+    sig = depth_sigma(np.linalg.norm(pts - f.camera_pose[:3, 3], axis=1))
+    m = 0.05
+    ground = (np.abs(y) > 0.5) & (y < 0.7) & (x > 0.5) & (x < 3.0) & ~((y < -0.6) & (x > 1.1))
+    top = (x > BLOCK[0] + m) & (x < BLOCK[2] - m) & (y > BLOCK[1] + m) & (y < BLOCK[3] - m) & (z > 0.1)
+    assert ground.sum() > 500 and top.sum() > 100
+    assert np.median(np.abs(z[ground]) / (sig[ground] + 1e-4)) < 1.5
+    assert np.percentile(np.abs(z[ground]), 95) < 4 * sig[ground].max() + 0.01
+    assert np.median(np.abs(z[top] - 0.2)) < 0.01
+
+
+def test_noise_free_depth_is_exact():
+    rig = make_rig(mission(), depth_noise=False)
+    f = rig.frame()
+    pts, _, _ = back_project(f)
+    assert np.percentile(np.abs(pts[:, 2]), 99) < 0.005
+    rig.close()
+
+
+def test_truth_classes(scene):
+    plants = SEMANTIC_CLASSES.index("plants")
+    water = SEMANTIC_CLASSES.index("water")
+    f = scene.render_view((2.0, 0.2, 5.0), (2.0, 0.21, 0.0))
+    pts, v, u = back_project(f)
+    x, y, z = pts.T
+    cls = f.truth[v, u]
+    in_bush = (x > 1.35) & (x < 2.85) & (y > 0.95) & (y < 2.35)
+    in_pond = (x - 2.0) ** 2 + (y + 1.5) ** 2 < 0.65**2
+    bare = (y > -0.5) & (y < 0.6) & (x > 1.6) & (x < 3.0)
+    assert in_bush.sum() > 200 and in_pond.sum() > 200 and bare.sum() > 200
+    assert np.mean(cls[in_bush] == plants) > 0.97
+    assert np.mean(cls[in_pond] == water) > 0.97
+    assert np.mean(cls[bare] == 0) > 0.97
+    # plants are not one flat box: varied heights, varied colours
+    assert np.percentile(z[in_bush], 90) > 0.1
+    assert len({tuple(c) for c in f.rgb[v[in_bush], u[in_bush]][::7]}) >= 5
+    assert z[in_bush].std() > 0.03
+    # bare ground is textured
+    assert f.rgb[v[bare], u[bare]].std(axis=0).mean() > 5
+
+
+def test_covers_do_not_collide(scene):
+    import pybullet as p
+
+    assert scene.world.body_class
+    for b in scene.world.body_class:
+        assert p.getCollisionShapeData(b, -1, physicsClientId=scene._cid) == ()
+
+
+def test_ground_truth(scene):
+    gt = scene.ground_truth(2.0, 1.5)
+    assert (gt.patch, gt.cover, gt.ground) == ("bush", "plants", "hard")
+    assert scene.ground_truth(2.0, -1.5).cover == "water"
+    assert scene.ground_truth(0.0, 0.0).patch is None

@@ -1,0 +1,81 @@
+"""Probing each ground material gives C (paper Eq. 5, computed here) in its band."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.sim.helpers import collapsibility, make_rig, mission, probe
+
+pytestmark = pytest.mark.sim
+
+BANDS = {"hard": (0.0, 0.1), "soft": (0.2, 0.6), "collapsible": (0.8, 1.0), "pit": (0.95, 1.0)}
+POINTS = [(0.5, 0.0), (0.65, 0.2), (0.75, -0.25)]
+
+
+@pytest.fixture(scope="module", params=[(g, s) for g in BANDS for s in (1, 2)], ids=lambda p: f"{p[0]}-seed{p[1]}")
+def probed(request):
+    ground, seed = request.param
+    m = mission(patches=[{"name": "p", "area": {"box": [0.3, -1.5, 2.5, 1.5]}, "ground": ground, "cover": "plants"}])
+    rig = make_rig(m, seed=seed, force_noise_std=1.5)
+    results = [probe(rig, pt) for pt in POINTS]
+    fell = rig.fall()
+    rig.close()
+    return ground, results, fell
+
+
+def test_collapsibility_in_band(probed):
+    ground, results, fell = probed
+    lo, hi = BANDS[ground]
+    cs = [collapsibility(f) for f, _ in results]
+    assert all(lo <= c <= hi for c in cs), (ground, cs)
+    assert fell is None
+
+
+def test_probe_is_quick(probed):
+    _, results, _ = probed
+    assert all(t <= 3.0 for _, t in results), [t for _, t in results]
+
+
+def test_material_override_changes_reading():
+    # a stiffer soft ground reads harder: F = k * travel
+    m = mission(patches=[{"name": "p", "area": {"box": [0.3, -1.5, 2.5, 1.5]}, "ground": "soft"}],
+                materials={"soft": {"stiffness": 3000.0, "damping": 600.0}})
+    rig = make_rig(m, seed=0)
+    f, _ = probe(rig, (0.55, 0.0))
+    rig.close()
+    assert 0.0 <= collapsibility(f) < 0.25
+
+
+def test_out_of_reach_faults_and_reach_honours_mission():
+    from terraprobe.rig import ArmPhase
+
+    m = mission(probing={"reach": [0.45, 0.75]})
+    rig = make_rig(m)
+    assert rig.arm_reach() == (0.45, 0.75)
+    rig.arm_probe((1.2, 0.0))
+    st = rig.arm_status()
+    assert st.phase is ArmPhase.FAULT and "reach" in st.detail
+    rig.arm_retract()
+    rig.step(1.0)
+    assert rig.arm_status().phase is ArmPhase.STOWED
+    rig.close()
+
+
+def test_phases_in_order_and_samples_stamped():
+    from terraprobe.rig import ArmPhase
+
+    rig = make_rig(mission())
+    rig.arm_probe((0.6, 0.0))
+    seen = []
+    for _ in range(60):
+        rig.step(0.05)
+        ph = rig.arm_status().phase
+        if not seen or seen[-1] is not ph:
+            seen.append(ph)
+    assert seen[:3] == [ArmPhase.AIMING, ArmPhase.PRESSING, ArmPhase.HOLDING]
+    samples = rig.tip_samples(0.0)
+    stamps = [s.stamp for s in samples]
+    assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)
+    assert abs((stamps[1] - stamps[0]) - 1 / 240) < 1e-9  # one sample per physics step
+    assert rig.arm_status().tip[2] < 0.05  # tip on the ground
+    rig.close()
