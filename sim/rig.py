@@ -26,6 +26,7 @@ estimate ``m g / 2`` (two feet carry a trot).
 
 from __future__ import annotations
 
+import logging
 import math
 import shutil
 from collections import deque
@@ -128,6 +129,7 @@ class PybulletRig(Rig):
         self._peak_foot = 0.0
         self._fall: Fall | None = None
         self._closed = False
+        self._pending = 0.0
         self._pose = p.getBasePositionAndOrientation(rid, physicsClientId=c)
         # settle onto the feet before the mission clock starts
         for _ in range(int(0.5 / self._dt)):
@@ -136,6 +138,14 @@ class PybulletRig(Rig):
         self._t = 0.0
         self._fall = None
         self._samples.clear()
+        #: Human-readable caveats about this mission on this robot (also logged).
+        self.caveats: list[str] = []
+        f_hard = mission.probing.f_hard
+        if f_hard < self.peak_foot_load:
+            msg = (f"probing.f_hard = {f_hard:.0f} N is below the robot's peak foot load "
+                   f"(~{self.peak_foot_load:.0f} N): ground that carries the probe may not carry a foot")
+            self.caveats.append(msg)
+            logging.getLogger(__name__).warning(msg)
 
     # ------------------------------------------------------------------------------- clock
     @property
@@ -143,7 +153,11 @@ class PybulletRig(Rig):
         return self._t
 
     def step(self, duration: float) -> None:
-        n = int(round(duration / self._dt))
+        """Advance ``duration`` s in physics steps of ``1 / physics_hz``; a remainder shorter
+        than a step is carried over to the next call, so the clock never drifts."""
+        self._pending += max(0.0, float(duration))
+        n = int(self._pending / self._dt + 1e-6)
+        self._pending = max(0.0, self._pending - n * self._dt)
         dec = self.params.control_decimation
         for _ in range(n):
             self._physics_step(control=self._steps % dec == 0)
@@ -314,6 +328,8 @@ class PybulletRig(Rig):
 
     # ------------------------------------------------------------------------------- commands
     def set_velocity(self, forward: float, yaw_rate: float) -> None:
+        """Command forward speed (m/s) and yaw rate (rad/s). Ignored while the arm is out of
+        its stowed pose: the robot stands still while probing."""
         if self._arm.phase is not ArmPhase.STOWED:
             return  # stand still while probing
         self._cmd = (float(forward), float(yaw_rate))

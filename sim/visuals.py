@@ -1,6 +1,6 @@
 """Visual-only scenery: the ground texture, plants and water (no collision, own segment ids).
 
-Plants are many small blades (thin pyramids) of varied greens, heights and leans over a dark
+Plants are many small blades (thin three-sided pyramids) of varied greens, heights and leans over a dark
 undergrowth layer, merged into a few mesh bodies per patch (one per colour, chunked), so the
 camera sees texture and height variation at the cost of a handful of bodies. Water is a
 translucent blue sheet 1 cm above the ground. None of these has a collision shape: they neither
@@ -26,7 +26,7 @@ UNDERGROWTH = (0.14, 0.30, 0.09, 1.0)
 WATER_RGBA = (0.12, 0.32, 0.72, 0.6)
 WATER_LIFT = 0.01  # m above the ground
 UNDERGROWTH_LIFT = 0.006  # m
-PLANT_SPACING = 0.07  # m, jittered grid of blades
+PLANT_SPACING = 0.085  # m, jittered grid of blades
 MAX_MESH_VERTICES = 3000
 
 
@@ -48,7 +48,39 @@ def ground_texture_file(rng: np.random.Generator, size: int = 256) -> str:
     return path
 
 
-def _mesh_bodies(p, cid: int, vertices: list, indices: list, rgba) -> list[int]:
+def ground_mesh(rects_z, cell: float = 0.5, tex_tile: float = 2.0) -> tuple[list, list, list]:
+    """Upward quads over rectangles ``(x0, y0, x1, y1, z)`` split on a ``cell`` (m) grid, with
+    texture coordinates tiling the texture every ``tex_tile`` m: (vertices, indices, uvs).
+
+    One mesh of small triangles renders much faster in TinyRenderer than the boxes' own faces:
+    its cost grows with each triangle's screen bounding box, and huge faces that reach behind
+    the camera cost a full-screen scan each."""
+    V: list = []
+    I: list = []
+    UV: list = []
+    for x0, y0, x1, y1, z in rects_z:
+        xs = _splits(x0, x1, cell)
+        ys = _splits(y0, y1, cell)
+        for xa, xb in zip(xs[:-1], xs[1:]):
+            for ya, yb in zip(ys[:-1], ys[1:]):
+                ox = np.floor(xa / tex_tile + 1e-9) * tex_tile
+                oy = np.floor(ya / tex_tile + 1e-9) * tex_tile
+                b = len(V)
+                for x, y in ((xa, ya), (xb, ya), (xb, yb), (xa, yb)):
+                    V.append([x, y, z])
+                    UV.append([(x - ox) / tex_tile, (y - oy) / tex_tile])
+                I += [b, b + 1, b + 2, b, b + 2, b + 3]
+    return V, I, UV
+
+
+def _splits(a: float, b: float, cell: float) -> list[float]:
+    inner = np.arange(np.floor(a / cell) + 1, np.ceil(b / cell)) * cell
+    inner = inner[(inner > a + 1e-9) & (inner < b - 1e-9)]
+    return [a, *inner.tolist(), b]
+
+
+def _mesh_bodies(p, cid: int, vertices: list, indices: list, rgba, uvs: list | None = None,
+                 texture: int | None = None) -> list[int]:
     """Visual-only static bodies holding the triangles, chunked under the vertex limit."""
     bodies = []
     if not vertices:
@@ -60,14 +92,22 @@ def _mesh_bodies(p, cid: int, vertices: list, indices: list, rgba) -> list[int]:
     for k in range(0, len(tris), per_chunk):
         chunk = tris[k : k + per_chunk]
         used, inv = np.unique(chunk.reshape(-1), return_inverse=True)
+        kw = {}
+        if uvs is not None:
+            kw["uvs"] = np.asarray(uvs, dtype=float)[used].tolist()
+            kw["normals"] = [[0.0, 0.0, 1.0]] * len(used)
         vs = p.createVisualShape(
             p.GEOM_MESH,
             vertices=verts[used].tolist(),
             indices=inv.astype(int).tolist(),
             rgbaColor=list(rgba),
             physicsClientId=cid,
+            **kw,
         )
-        bodies.append(p.createMultiBody(0, -1, vs, [0, 0, 0], physicsClientId=cid))
+        body = p.createMultiBody(0, -1, vs, [0, 0, 0], physicsClientId=cid)
+        if texture is not None:
+            p.changeVisualShape(body, -1, textureUniqueId=texture, physicsClientId=cid)
+        bodies.append(body)
     return bodies
 
 
@@ -98,21 +138,16 @@ def plant_blades(area, rng: np.random.Generator, z_of) -> list[tuple[list, list]
     width = rng.uniform(0.015, 0.035, n)
     lean = rng.normal(0.0, 0.25, (n, 2)) * height[:, None]
     colour = rng.integers(0, len(PLANT_GREENS), n)
-    rot = rng.uniform(0, np.pi / 2, n)
+    rot = rng.uniform(0, 2 * np.pi / 3, n)
     out = [([], []) for _ in PLANT_GREENS]
+    corners = np.array([0.0, 2 * np.pi / 3, 4 * np.pi / 3])
     for i in range(n):
         V, I = out[colour[i]]
         z0 = float(z_of(px[i], py[i]))
-        c, s = np.cos(rot[i]) * width[i], np.sin(rot[i]) * width[i]
         b = len(V)
-        V += [
-            [px[i] + c, py[i] + s, z0],
-            [px[i] - s, py[i] + c, z0],
-            [px[i] - c, py[i] - s, z0],
-            [px[i] + s, py[i] - c, z0],
-            [px[i] + lean[i, 0], py[i] + lean[i, 1], z0 + height[i]],
-        ]
-        for a, bb in ((0, 1), (1, 2), (2, 3), (3, 0)):
-            I += [b + a, b + bb, b + 4]
-            I += [b + bb, b + a, b + 4]  # both windings: visible from every side
+        for a in corners + rot[i]:  # triangular base, counter-clockwise seen from above
+            V.append([px[i] + width[i] * np.cos(a), py[i] + width[i] * np.sin(a), z0])
+        V.append([px[i] + lean[i, 0], py[i] + lean[i, 1], z0 + height[i]])
+        for a, bb in ((0, 1), (1, 2), (2, 0)):
+            I += [b + a, b + bb, b + 3]  # outward-facing sides (the renderer culls back faces)
     return out

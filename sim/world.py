@@ -129,6 +129,7 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
         sim.terrain_bodies.add(body)
         return body
 
+    floors = []
     for r in merge_rects(keys, grid):
         (mx, my), (hx, hy) = r.centre, r.half
         if r.key in (HARD, SOFT):
@@ -140,9 +141,14 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
         else:
             top = -depths[r.key - PIT0]
             spec = None
-        b = _box(p, cid, (mx, my, top - GROUND_THICKNESS / 2), (hx, hy, GROUND_THICKNESS / 2))
-        p.changeVisualShape(b, -1, textureUniqueId=tex, physicsClientId=cid)
+        b = _box(p, cid, (mx, my, top - GROUND_THICKNESS / 2), (hx, hy, GROUND_THICKNESS / 2), visual=False)
+        # TinyRenderer draws a body's collision shape when it has no visual; alpha 0 skips it
+        p.changeVisualShape(b, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=cid)
         add_terrain(b, spec)
+        floors.append((r.x0, r.y0, r.x1, r.y1, top + 1e-4))
+    # the ground is seen through one textured mesh of small quads (fast to render)
+    V, I, UV = visuals.ground_mesh(floors)
+    visuals._mesh_bodies(p, cid, V, I, (1, 1, 1, 1), UV, tex)
 
     # ---- collapsible crust ---------------------------------------------------------------
     tiles = np.argwhere(keys == COLLAPSIBLE)

@@ -172,10 +172,17 @@ def random_scene_mission(rng: np.random.Generator, name: str = "segmenter-scene"
 
 
 def _rig_factory() -> Callable[[Any], Any] | None:
-    """A callable mission -> rig with ``render_view``, or None when no such rig is installed."""
+    """A callable mission -> rig with ``render_view``, or None when no such rig is installed.
+
+    The rig comes from the plugin registry (``rig: pybullet``); whether the rig it builds can
+    ``render_view`` is read from the factory or, for the built-in factory, from
+    ``terraprobe.sim.rig.PybulletRig`` (imported by name here only, never by the core).
+    """
+    import importlib
+    import importlib.util
+
     try:
         from terraprobe.plugin_manager import load_registry
-        from terraprobe.plugins_api import PluginContext
 
         comp = load_registry(autoload=False).components["rig"].get("pybullet")
     except Exception:
@@ -183,11 +190,19 @@ def _rig_factory() -> Callable[[Any], Any] | None:
     if comp is None:
         return None
     factory = comp.factory
-    target = getattr(factory, "render_view", None)
-    if target is None:
-        return None
+    if not hasattr(factory, "render_view"):
+        try:
+            if importlib.util.find_spec("pybullet") is None:
+                return None
+            built = importlib.import_module("terraprobe.sim.rig").PybulletRig
+        except Exception:
+            return None
+        if not hasattr(built, "render_view"):
+            return None
 
     def make(mission: Any) -> Any:
+        from terraprobe.plugins_api import PluginContext
+
         params_model = getattr(factory, "Params", None)
         params = params_model() if params_model is not None else {}
         return factory(params, PluginContext(mission=mission, seed=mission.seed, rng=np.random.default_rng(mission.seed)))
@@ -200,12 +215,31 @@ def rig_available() -> bool:
     return _rig_factory() is not None
 
 
-def _random_view(rng: np.random.Generator) -> tuple[list[float], list[float], list[float]]:
-    """Eye (m), target (m) and light direction of one random view over a random scene."""
-    eye = [float(rng.uniform(-0.8, SCENE_X - 3.0)), float(rng.uniform(-SCENE_Y + 0.5, SCENE_Y - 0.5)), float(rng.uniform(0.35, 1.2))]
-    yaw = float(rng.uniform(-0.9, 0.9)) + (math.pi if rng.random() < 0.15 else 0.0)
-    dist = float(rng.uniform(1.2, 4.0))
-    target = [eye[0] + dist * math.cos(yaw), eye[1] + dist * math.sin(yaw), 0.0]
+def _random_view(rng: np.random.Generator, mission: Any = None) -> tuple[list[float], list[float], list[float]]:
+    """Eye (m), target (m) and light direction (unit vector towards the light) of one random view.
+
+    The target is, with probability 0.75, near the centre of one of the mission's patches or
+    relief items (so most frames hold plants, water or a distractor), else anywhere in the
+    world; the eye stands 1.2-4.5 m away in a random direction, 0.35-1.2 m high (robot-mounted
+    to raised viewpoints), inside the world.
+    """
+    x0, y0, x1, y1 = (mission.world.bounds if mission is not None else (-1.0, -SCENE_Y, SCENE_X, SCENE_Y))
+    items = [] if mission is None else [p.area for p in mission.world.patches] + [r.area for r in mission.world.relief]
+    if items and rng.random() < 0.75:
+        ax0, ay0, ax1, ay1 = items[int(rng.integers(len(items)))].bounds()
+        tx = float(rng.uniform(ax0, ax1))
+        ty = float(rng.uniform(ay0, ay1))
+    else:
+        tx, ty = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
+    for _ in range(20):
+        dist, az = float(rng.uniform(1.2, 4.5)), float(rng.uniform(0, 2 * math.pi))
+        ex, ey = tx - dist * math.cos(az), ty - dist * math.sin(az)
+        if x0 <= ex <= x1 and y0 <= ey <= y1:
+            break
+    else:
+        ex, ey = float(np.clip(ex, x0, x1)), float(np.clip(ey, y0, y1))
+    eye = [ex, ey, float(rng.uniform(0.35, 1.2))]
+    target = [tx, ty, float(rng.uniform(-0.1, 0.15))]
     az, el = float(rng.uniform(0, 2 * math.pi)), float(rng.uniform(0.35, 1.45))
     light = [math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)]
     return eye, target, light
@@ -237,7 +271,7 @@ def render_frames(n_frames: int, seed: int, *, views_per_scene: int = 12, source
         rig = make(mission)
         try:
             for _ in range(min(views_per_scene, n_frames - len(frames))):
-                eye, target, light = _random_view(rng)
+                eye, target, light = _random_view(rng, mission)
                 frame = rig.render_view(eye, target, light_direction=light)
                 if frame.truth is None:
                     raise RuntimeError("the rig's render_view gave no truth image")

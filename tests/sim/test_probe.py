@@ -8,7 +8,8 @@ from tests.sim.helpers import collapsibility, make_rig, mission, probe
 
 pytestmark = pytest.mark.sim
 
-BANDS = {"hard": (0.0, 0.1), "soft": (0.2, 0.6), "collapsible": (0.8, 1.0), "pit": (0.95, 1.0)}
+# upper bounds a hair over 1: the raw samples carry zero-mean noise, so F can average below 0
+BANDS = {"hard": (0.0, 0.1), "soft": (0.2, 0.6), "collapsible": (0.8, 1.02), "pit": (0.95, 1.02)}
 POINTS = [(0.5, 0.0), (0.65, 0.2), (0.75, -0.25)]
 
 
@@ -43,7 +44,7 @@ def test_material_override_changes_reading():
     rig = make_rig(m, seed=0)
     f, _ = probe(rig, (0.55, 0.0))
     rig.close()
-    assert 0.0 <= collapsibility(f) < 0.25
+    assert 0.0 <= collapsibility(f) < 0.35  # default soft (2000 N/m) reads ~0.4
 
 
 def test_out_of_reach_faults_and_reach_honours_mission():

@@ -77,3 +77,12 @@ def test_turns_with_yaw_rate():
     rig.step(2.0)
     assert 0.8 < rig.state().pose.yaw < 1.2
     rig.close()
+
+
+def test_clock_and_caveat():
+    rig = make_rig(mission())
+    for _ in range(7):
+        rig.step(0.03)  # not a multiple of the physics step
+    assert abs(rig.time - 0.21) < 1 / 240
+    assert any("peak foot load" in c for c in rig.caveats)  # 100 N < ~123 N (paper's caveat)
+    rig.close()
