@@ -33,6 +33,8 @@ def _drive_along(behaviour: MissionBehaviour, points: np.ndarray, params: Follow
         for point in points_ahead(points, state.pose.xy, params.check_distance, services.mapper.map.geometry.resolution * 2):
             problem = services.footprint_problem(point)
             if problem is not None:
+                if problem == "unobserved ground":
+                    services.note_unseen(point)
                 # rotating on the spot keeps the feet where they are: look before stepping
                 services.rig.set_velocity(0.0, yaw_rate)
                 return Status.FAILURE, f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})"
@@ -89,7 +91,8 @@ class Approach(MissionBehaviour):
         point = np.asarray(target.point)
         distance = float(np.linalg.norm(point - xy))
         rmin, rmax = services.mission.probing.reach
-        if rmin + 0.02 <= distance <= rmax - 0.02:
+        # the planner's band, with 2 cm of slack for the gait's sway
+        if rmin - 0.02 <= distance <= rmax + 0.02:
             bearing = wrap_angle(math.atan2(point[1] - xy[1], point[0] - xy[0]) - state.pose.yaw)
             if abs(bearing) <= self.params.facing:
                 services.rig.stop()

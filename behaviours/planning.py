@@ -3,10 +3,31 @@
 from __future__ import annotations
 
 from terraprobe.behaviours.base import MissionBehaviour, Status
-from terraprobe.errors import NoPathError, NoProbePointError
+import numpy as np
+
+from terraprobe.errors import NoPathError, NoProbePointError, StartBlockedError
 from terraprobe.plugins_api import ProbeTarget
 from terraprobe.services import PluginCallError
 from terraprobe.types import Path
+
+
+def nearest_free(costmap, xy: tuple[float, float], radius: float) -> tuple[float, float] | None:
+    """The centre of the non-lethal cell nearest ``xy`` within ``radius`` m, or None."""
+    geo = costmap.geometry
+    centre = geo.world_to_cell(np.atleast_2d(xy))[0]
+    n = int(np.ceil(radius / geo.resolution))
+    di, dj = np.mgrid[-n : n + 1, -n : n + 1]
+    cells = np.stack([di.ravel(), dj.ravel()], axis=1) + centre
+    cells = cells[geo.inside(cells)]
+    free = np.isfinite(costmap.cost[cells[:, 0], cells[:, 1]])
+    if not free.any():
+        return None
+    world = geo.cell_to_world(cells[free])
+    d = np.linalg.norm(world - np.asarray(xy), axis=1)
+    if d.min() > radius:
+        return None
+    best = world[int(np.argmin(d))]
+    return (float(best[0]), float(best[1]))
 
 
 class PlanPath(MissionBehaviour):
@@ -22,8 +43,18 @@ class PlanPath(MissionBehaviour):
         start = tuple(services.rig.state().pose.xy)
         goal = tuple(services.mission.goal.position)
         label = f"path planner {services.mission.plugins.path_planner.use!r}"
+        costmap = services.costmap()
         try:
-            path = services.call(label, services.path_planner.plan, services.costmap(), start, goal)
+            try:
+                path = services.call(label, services.path_planner.plan, costmap, start, goal)
+            except StartBlockedError:
+                # the robot stands on a lethal cell (an inflated margin, a region that just turned
+                # lethal): leave by the nearest free cell, as Nav2 clears the robot's footprint
+                escape = nearest_free(costmap, start, services.footprint_radius + 0.3)
+                if escape is None:
+                    raise
+                path = services.call(label, services.path_planner.plan, costmap, escape, goal)
+                path = Path(np.vstack([np.asarray(start)[None], path.points]), path.cost, dict(path.meta, escape=escape))
         except NoPathError as exc:
             services.no_path_reason = str(exc) or type(exc).__name__
             self.bb.path = None

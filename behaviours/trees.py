@@ -25,6 +25,9 @@ def _probing(timeout_s: float = 20.0) -> dict[str, Any]:
                         "children": [
                             "select-probe-point",
                             {"timeout": "approach-timeout", "duration": 90.0, "child": "approach"},
+                            # closer now, the camera sees more of the region: choose again, inside it
+                            {"behaviour": "select-probe-point", "name": "refine-probe-point"},
+                            {"timeout": "final-approach-timeout", "duration": 30.0, "child": {"behaviour": "approach", "name": "final-approach"}},
                             "pause",
                             {"timeout": "probe-timeout", "duration": timeout_s, "child": "probe"},
                             "estimate-collapsibility",

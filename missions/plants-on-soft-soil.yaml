@@ -40,7 +40,7 @@ terrain:
 probing:
   f_hard: 100.0
   questionable: [plants, water]
-  reach: [0.4, 0.8]
+  reach: [0.4, 0.7]
 tree: default
 limits: {sim_time: 300}
 expect:

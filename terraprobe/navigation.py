@@ -46,6 +46,8 @@ def pursuit_command(
     if math.hypot(dx, dy) < 1e-6:
         return 0.0, 0.0
     alpha = wrap_angle(math.atan2(dy, dx) - pose.yaw)
+    if abs(alpha) > 2.6:
+        alpha = abs(alpha)  # target nearly behind: always turn left, so noise cannot flip the turn
     yaw_rate = float(np.clip(2.0 * alpha, -max_yaw_rate, max_yaw_rate))
     if abs(alpha) > turn_in_place:
         return 0.0, yaw_rate

@@ -218,8 +218,8 @@ class Probing(Strict):
     f_hard: Annotated[float, Field(gt=0, le=1000, allow_inf_nan=False)] = 100.0  # N (paper 6)
     questionable: list[Literal["plants", "water"]] = Field(default_factory=lambda: ["plants", "water"])
     reach: Annotated[list[Annotated[float, Field(gt=0, le=3, allow_inf_nan=False)]], Field(min_length=2, max_length=2)] = (
-        Field(default_factory=lambda: [0.4, 0.8])
-    )  # m
+        Field(default_factory=lambda: [0.4, 0.7])
+    )  # m; the reference rig presses F_hard without tipping out to about 0.7 m
     window: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 0.5  # s, sliding mean over the hold
 
     @field_validator("reach")

@@ -167,6 +167,9 @@ def random_scene_mission(rng: np.random.Generator, name: str = "segmenter-scene"
         "world": {"bounds": [-1.0, -SCENE_Y, SCENE_X, SCENE_Y], "ground": "hard", "patches": patches, "relief": relief},
         "robot": {"start": [-0.5, 0.0, 0.0]},
         "goal": {"position": [SCENE_X - 0.5, 0.0]},
+        # rendering only: a probe force above the robot's foot load keeps the rig from warning
+        # that ground carrying the probe might not carry a foot (irrelevant to pictures)
+        "probing": {"f_hard": 200.0},
     }
     return Mission.model_validate(doc, strict=False)
 
@@ -281,7 +284,8 @@ def render_frames(n_frames: int, seed: int, *, views_per_scene: int = 12, source
             if close is not None:
                 close()
         scene += 1
-        _say(progress, f"rendered {len(frames)}/{n_frames} frames ({scene} scenes, {time.perf_counter() - t0:.0f} s)")
+        if len(frames) == n_frames or scene % 10 == 0:
+            _say(progress, f"rendered {len(frames)}/{n_frames} frames ({scene} scenes, {time.perf_counter() - t0:.0f} s)")
     return frames
 
 
@@ -445,21 +449,36 @@ def synthetic_frames(n_frames: int, seed: int, width: int = 320, height: int = 2
 # ------------------------------------------------------------------------------------------
 
 
-def _to_tensors(images: np.ndarray, depths: np.ndarray, labels: np.ndarray, depth_scale: float, use_depth: bool):
+def frames_to_planes(frames: Sequence[RGBDFrame], inputs: Sequence[str], size: tuple[int, int],
+                     depth_scale: float = 6.0) -> tuple[np.ndarray, np.ndarray]:
+    """Network inputs (N, C, h, w) float16 and soft labels (N, n_classes, h, w) float16 of
+    ``frames`` at ``size``: the inputs computed exactly as the ``learned`` segmenter computes
+    them at inference, the labels the area-averaged one-hot truth (the fraction of each class
+    under every working pixel; the segmenter upsamples its logits bilinearly to the frame)."""
     import torch
+    import torch.nn.functional as F
 
-    from terraprobe.plugins.segmenters.common import normalised_depth
+    from terraprobe.plugins.segmenters.common import remap_classes
+    from terraprobe.plugins.segmenters.features import input_planes
 
-    x = torch.from_numpy(images).permute(0, 3, 1, 2).float().div_(255.0)
-    if use_depth:
-        x = torch.cat([x, torch.from_numpy(normalised_depth(depths, depth_scale))[:, None]], 1)
-    return x, torch.from_numpy(labels.astype(np.int64))
+    n_cls = len(SEMANTIC_CLASSES)
+    xs = np.empty((len(frames), len(inputs), size[1], size[0]), np.float16)
+    ys = np.empty((len(frames), n_cls, size[1], size[0]), np.float16)
+    for i, f in enumerate(frames):
+        if f.truth is None:
+            raise ValueError(f"training frame {i} has no truth")
+        xs[i] = input_planes(f, inputs, size, depth_scale)
+        t = torch.from_numpy(remap_classes(f.truth, tuple(f.classes), SEMANTIC_CLASSES).astype(np.int64))
+        onehot = F.one_hot(t, n_cls).permute(2, 0, 1)[None].float()
+        ys[i] = F.adaptive_avg_pool2d(onehot, (size[1], size[0]))[0].numpy() if tuple(t.shape) != (size[1], size[0]) \
+            else onehot[0].numpy()
+    return xs, ys
 
 
-def train(out_path: str | Path, n_frames: int = 480, epochs: int = 12, seed: int = 0, *,
+def train(out_path: str | Path, n_frames: int = 600, epochs: int = 16, seed: int = 0, *,
           size: tuple[int, int] = DEFAULT_SIZE, source: str = "rig", batch_size: int = 16, lr: float = 4e-3,
-          width: int = 16, use_depth: bool = True, val_frames: int = 48, max_steps: int | None = None,
-          views_per_scene: int = 12, data: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+          width: int = 16, inputs: Sequence[str] | None = None, val_frames: int = 48, max_steps: int | None = None,
+          views_per_scene: int = 12, frames: Sequence[RGBDFrame] | None = None,
           progress: Progress = None) -> dict[str, Any]:
     """Render ``n_frames`` training frames (seed ``seed``), train the FCN for ``epochs`` epochs
     and write the weights to ``out_path``; returns metrics.
@@ -469,36 +488,40 @@ def train(out_path: str | Path, n_frames: int = 480, epochs: int = 12, seed: int
     interest (pass ``print``). Deterministic: the same arguments (and torch thread count) give
     the same weights and losses. Validation frames are rendered with seed ``seed + 1_000_003``.
 
-    ``data`` supplies (images, depths, labels) arrays directly (skips rendering and validation);
-    ``max_steps`` stops after that many optimiser steps (tests).
+    ``inputs``: the input planes (default
+    :data:`terraprobe.plugins.segmenters.learned.DEFAULT_INPUTS`: colour, depth, height,
+    normal z). ``frames`` supplies labelled frames directly (e.g. from your own robot; skips
+    rendering and validation); ``max_steps`` stops after that many optimiser steps (tests).
 
     Returned metrics: ``losses`` (mean loss per epoch), ``final_loss``, ``steps``,
-    ``train_seconds``, ``render_seconds``, ``val`` (per-class IoU on the validation frames, or
-    absent when ``val_frames`` is 0 or ``data`` was given), ``out`` (path).
+    ``train_seconds``, ``render_seconds``, ``val`` (per-class IoU on the validation frames; absent
+    when ``val_frames`` is 0 or ``frames`` was given), ``out`` (path).
     """
     import torch
     import torch.nn.functional as F
 
     from terraprobe.plugins.segmenters import _net
-    from terraprobe.plugins.segmenters.learned import LearnedSegmenter, save_weights
+    from terraprobe.plugins.segmenters.learned import DEFAULT_INPUTS, LearnedSegmenter, save_weights
 
+    inputs = tuple(DEFAULT_INPUTS if inputs is None else inputs)
+    size = (int(size[0]), int(size[1]))
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
-    if data is None:
+    given = frames is not None
+    if frames is None:
         _say(progress, f"rendering {n_frames} training frames (seed {seed}, source {source})")
-        images, depths, labels = render_dataset(n_frames, seed, size=size, source=source,
-                                                views_per_scene=views_per_scene, progress=progress)
-    else:
-        images, depths, labels = data
-    render_s = time.perf_counter() - t0
+        frames = render_frames(n_frames, seed, source=source, views_per_scene=views_per_scene, progress=progress)
     depth_scale = 6.0
-    x_all, y_all = _to_tensors(images, depths, labels, depth_scale, use_depth)
+    x_np, y_np = frames_to_planes(frames, inputs, size, depth_scale)
+    render_s = time.perf_counter() - t0
+    x_all, y_all = torch.from_numpy(x_np), torch.from_numpy(y_np)
+    colour = [i for i, name in enumerate(inputs) if name in ("r", "g", "b")]
     n = x_all.shape[0]
-    freq = np.bincount(labels.ravel(), minlength=len(SEMANTIC_CLASSES)).astype(np.float64) + 1.0
+    freq = y_np.astype(np.float64).sum(axis=(0, 2, 3)) + 1.0
     weights = torch.tensor((freq.sum() / freq) ** 0.5, dtype=torch.float32)
     weights = weights / weights.mean()
-    model = _net.TinyFCN(in_channels=x_all.shape[1], n_classes=len(SEMANTIC_CLASSES), width=width)
+    model = _net.TinyFCN(in_channels=len(inputs), n_classes=len(SEMANTIC_CLASSES), width=width)
     opt = torch.optim.AdamW(model.parameters(), lr=lr, weight_decay=1e-4)
     steps_per_epoch = max(1, math.ceil(n / batch_size))
     total = steps_per_epoch * epochs if max_steps is None else min(max_steps, steps_per_epoch * epochs)
@@ -507,6 +530,7 @@ def train(out_path: str | Path, n_frames: int = 480, epochs: int = 12, seed: int
     step = 0
     t1 = time.perf_counter()
     model.train()
+    _say(progress, f"training on {n} frames at {size[0]}x{size[1]}, inputs {','.join(inputs)}, {total} steps")
     for epoch in range(epochs):
         order = rng.permutation(n)
         epoch_loss, seen = 0.0, 0
@@ -514,11 +538,12 @@ def train(out_path: str | Path, n_frames: int = 480, epochs: int = 12, seed: int
             if step >= total:
                 break
             idx = torch.from_numpy(order[b * batch_size:(b + 1) * batch_size])
-            xb, yb = x_all[idx].clone(), y_all[idx].clone()
+            xb, yb = x_all[idx].float(), y_all[idx].float()
             flip = torch.from_numpy(rng.random(len(idx)) < 0.5)
             xb[flip], yb[flip] = xb[flip].flip(-1), yb[flip].flip(-1)
-            gain = torch.from_numpy(rng.uniform(0.7, 1.3, size=(len(idx), 1, 1, 1)).astype(np.float32))
-            xb[:, :3] = (xb[:, :3] * gain).clamp_(0, 1)
+            if colour:
+                gain = torch.from_numpy(rng.uniform(0.75, 1.25, size=(len(idx), 1, 1, 1)).astype(np.float32))
+                xb[:, colour] = (xb[:, colour] * gain).clamp_(0, 1)
             loss = F.cross_entropy(model(xb), yb, weight=weights)
             opt.zero_grad(set_to_none=True)
             loss.backward()
@@ -533,13 +558,12 @@ def train(out_path: str | Path, n_frames: int = 480, epochs: int = 12, seed: int
         if step >= total:
             break
     train_s = time.perf_counter() - t1
-    meta = {"seed": seed, "n_frames": n, "epochs": epochs, "steps": step, "source": source if data is None else "arrays",
+    meta = {"seed": seed, "n_frames": n, "epochs": epochs, "steps": step, "source": "frames" if given else source,
             "size": list(size), "final_loss": losses[-1] if losses else None}
-    out = save_weights(out_path, model.eval(), inputs=("r", "g", "b", "depth") if use_depth else ("r", "g", "b"),
-                       depth_scale=depth_scale, size=size, meta=meta)
+    out = save_weights(out_path, model.eval(), inputs=inputs, depth_scale=depth_scale, size=size, meta=meta)
     metrics: dict[str, Any] = {"losses": losses, "final_loss": losses[-1] if losses else float("nan"), "steps": step,
                                "train_seconds": train_s, "render_seconds": render_s, "out": str(out)}
-    if data is None and val_frames > 0:
+    if not given and val_frames > 0:
         val = render_frames(val_frames, seed + 1_000_003, source=source, views_per_scene=views_per_scene)
         metrics["val"] = evaluate(LearnedSegmenter({"weights": str(out)}), val)
         _say(progress, "validation IoU: " + ", ".join(f"{k} {v:.3f}" for k, v in metrics["val"].items() if k != "frames"))

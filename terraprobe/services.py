@@ -16,9 +16,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy import ndimage
 
 from terraprobe.errors import PlanningError
-from terraprobe.navigation import footprint_cells
+from terraprobe.navigation import disk_offsets, footprint_cells
 from terraprobe.rig import Rig
 from terraprobe.schema import Mission
 from terraprobe.terrain.costmap import Costmap
@@ -27,9 +28,16 @@ from terraprobe.terrain.costmap import Costmap
 #: a little wider. Lethal cells are inflated by it and the safety check tests it.
 FOOTPRINT_RADIUS = 0.3
 
+#: Extra clearance (m) the planner keeps from lethal cells beyond the footprint, so that the
+#: few centimetres by which the gait strays from the path never put a foot on them.
+PLANNING_MARGIN = 0.1
+
 #: Ground known at the start beyond the footprint (m): the robot starts where it was placed, and
 #: the camera, looking ahead, cannot see the first half metre in front of its feet.
 START_CLEARANCE = 0.5
+
+#: Ticks the robot may wait in front of ground its camera does not see before it plans around it.
+UNSEEN_PATIENCE_TICKS = 10
 
 #: A plugin call that takes longer than this is considered hung (s, wall clock: a hang is a
 #: property of the computer, not of the mission).
@@ -100,6 +108,8 @@ class MissionServices:
     events: list[tuple[float, str]] = field(default_factory=list)
     probes: list[dict] = field(default_factory=list)
     stood_on: np.ndarray | None = None  # cells the legs have carried the robot on
+    blind: np.ndarray | None = None  # unobserved cells the camera failed to see from close by
+    _unseen: dict[tuple[int, int], int] = field(default_factory=dict)
     call_timeout_s: float = PLUGIN_CALL_TIMEOUT_S
     work_time_s: float = 0.0  # wall time spent in plugin calls and map updates (for benchmarks)
     _costmap: Costmap | None = None
@@ -107,6 +117,7 @@ class MissionServices:
 
     def __post_init__(self) -> None:
         self.stood_on = np.zeros(self.mapper.map.geometry.shape, dtype=bool)
+        self.blind = np.zeros(self.mapper.map.geometry.shape, dtype=bool)
         self.mark_stood_on(self.footprint_radius + START_CLEARANCE)
 
     # --- clock and events ------------------------------------------------------------------
@@ -160,9 +171,15 @@ class MissionServices:
     def costmap(self) -> Costmap:
         """The mapper's costmap, with regions the robot must avoid made lethal (cached)."""
         if self._costmap is None:
-            cm = self.mapper.costmap(self.footprint_radius)
-            if self.avoid_regions:
+            cm = self.mapper.costmap(self.footprint_radius + PLANNING_MARGIN)
+            blind = self.blind & ~self.mapper.observed
+            if blind.any():
+                blind = ndimage.binary_dilation(blind, structure=self._disk())  # the footprint's reach
                 cm = cm.copy()  # the mapper's costmap is live: never write into it
+                cm.cost[blind] = np.inf
+                cm.lethal |= blind
+            if self.avoid_regions:
+                cm = cm.copy()
                 region = self.mapper.map["region"]
                 resolve = self.mapper.regions.resolve
                 avoid = np.isin(region, [r for r in map(resolve, self.avoid_regions) if r is not None])
@@ -171,12 +188,45 @@ class MissionServices:
             self._costmap = cm
         return self._costmap
 
+    def _disk(self) -> np.ndarray:
+        offsets = disk_offsets(self.footprint_radius, self.mapper.map.geometry.resolution)
+        n = int(np.abs(offsets).max())
+        disk = np.zeros((2 * n + 1, 2 * n + 1), dtype=bool)
+        disk[offsets[:, 0] + n, offsets[:, 1] + n] = True
+        return disk
+
+    def note_unseen(self, xy: np.ndarray) -> None:
+        """The footprint at ``xy`` (m) is blocked by unobserved ground; after
+        ``UNSEEN_PATIENCE_TICKS`` such ticks its cells count as lethal for planning until the
+        camera sees them (unknown is never safe, and waiting will not reveal them)."""
+        key = tuple(int(v) for v in self.mapper.map.geometry.world_to_cell(np.atleast_2d(xy))[0])
+        self._unseen[key] = self._unseen.get(key, 0) + 1
+        if self._unseen[key] >= UNSEEN_PATIENCE_TICKS:
+            cells = footprint_cells(self.mapper.map.geometry, xy, self.footprint_radius)
+            unseen = ~(self.mapper.observed[cells[:, 0], cells[:, 1]] | self.stood_on[cells[:, 0], cells[:, 1]])
+            self.blind[cells[unseen, 0], cells[unseen, 1]] = True
+            self._unseen.pop(key)
+            self.invalidate()
+            self.event(f"ground near ({xy[0]:.2f}, {xy[1]:.2f}) stays unseen: planning around it")
+
     def mark_stood_on(self, radius: float | None = None) -> None:
         """Cells under the feet (within ``radius`` m, default the footprint) are known ground:
         the legs carry the robot there."""
         state = self.rig.state()
         cells = footprint_cells(self.mapper.map.geometry, state.pose.xy, radius or self.footprint_radius)
         self.stood_on[cells[:, 0], cells[:, 1]] = True
+
+    @staticmethod
+    def _isolated_gaps(seen: np.ndarray, i: np.ndarray, j: np.ndarray) -> bool:
+        """Whether every unseen cell (i, j) is a single-cell gap: all four neighbours seen. A leaf
+        that hides one 5 cm cell from the camera hides no hole a foot could drop into."""
+        nx, ny = seen.shape
+        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            a, b = i + di, j + dj
+            inside = (a >= 0) & (a < nx) & (b >= 0) & (b < ny)
+            if not inside.all() or not seen[a, b].all():
+                return False
+        return True
 
     def footprint_problem(self, xy: np.ndarray) -> str | None:
         """Why the footprint at ``xy`` (m) would be unsafe, or None when it is safe.
@@ -189,8 +239,9 @@ class MissionServices:
         if len(cells) == 0:
             return "outside the map"
         i, j = cells[:, 0], cells[:, 1]
-        observed = self.mapper.observed[i, j] | self.stood_on[i, j]
-        if not observed.all():
+        seen = self.mapper.observed | self.stood_on
+        observed = seen[i, j]
+        if not observed.all() and not self._isolated_gaps(seen, i[~observed], j[~observed]):
             return "unobserved ground"
         traversability = grid["traversability"][i, j]
         lethal_below = self.mission.terrain.lethal_below

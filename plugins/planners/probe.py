@@ -52,6 +52,10 @@ class NearestParams(BaseModel):
     )
     """Directions of the stand rays (deg), relative to the ray from the point toward the robot
     (0 first: the cheap, natural choice; the others find a stand when that side is blocked)."""
+    inset: float = Field(default=0.15, ge=0, le=2.0)
+    """Probe at least this far inside the region (m): its border is where the cover's edge and the
+    ground's edge need not agree, so a probe there may read the neighbouring ground. Regions too
+    thin for the inset are probed anywhere."""
     metric: Literal["euclidean", "path"] = "euclidean"
     """``euclidean``: the point nearest the robot (paper); ``path``: the stand cheapest to reach."""
 
@@ -73,6 +77,20 @@ def downsample(points: np.ndarray, spacing: float, origin: tuple[float, float] =
     first = np.ones(len(order), dtype=bool)
     first[1:] = inverse[order][1:] != inverse[order][:-1]
     return pts[order[first]]
+
+
+def inset_cells(cells: np.ndarray, inset: float, resolution: float) -> np.ndarray:
+    """The (N, 2) cell centres (m) at least ``inset`` m inside the region they form; all of them
+    when none is that deep."""
+    if inset <= 0 or len(cells) == 0:
+        return cells
+    ij = np.round((cells - cells.min(axis=0)) / resolution).astype(np.int64)
+    pad = int(math.ceil(inset / resolution)) + 1
+    mask = np.zeros(tuple(ij.max(axis=0) + 2 * pad + 1), dtype=bool)
+    mask[ij[:, 0] + pad, ij[:, 1] + pad] = True
+    depth = ndimage.distance_transform_edt(mask) * resolution  # m to the nearest outside cell
+    deep = depth[ij[:, 0] + pad, ij[:, 1] + pad] > inset
+    return cells[deep] if deep.any() else cells
 
 
 def standable_mask(
@@ -128,7 +146,7 @@ class NearestProbePlanner(ProbePlanner):
         geo = costmap.geometry
         res = geo.resolution
 
-        candidates = downsample(cells, p.spacing, geo.origin)
+        candidates = downsample(inset_cells(cells, p.inset, geo.resolution), p.spacing, geo.origin)
         stands, owner = self._stands(candidates, robot_xy, rmin, rmax)
 
         # standability on a box around the candidates, grown by reach + footprint

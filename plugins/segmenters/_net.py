@@ -3,8 +3,9 @@
 A small fully-convolutional residual network in the spirit of the paper's FCN ResNet
 (Long et al. 2015), sized for CPU inference: a stride-8 encoder (three strided 3x3 conv blocks),
 two residual blocks at 1/8 (the second dilated for context), and a decoder that upsamples
-bilinearly and merges the 1/4 and 1/2 skip connections before a 1x1 classifier; logits are
-upsampled bilinearly to the input size.
+bilinearly and merges the 1/4 and 1/2 skip connections, then a refinement conv at the input
+resolution that sees the input planes again (thin blades, sharp puddle edges) before a 1x1
+classifier.
 """
 
 from __future__ import annotations
@@ -54,7 +55,8 @@ class TinyFCN(nn.Module):
         self.res = nn.Sequential(ResBlock(4 * w), ResBlock(4 * w, dilation=2))
         self.dec2 = _cbr(4 * w + 2 * w, 2 * w)  # at 1/4
         self.dec1 = _cbr(2 * w + w, w)  # at 1/2
-        self.head = nn.Conv2d(w, n_classes, 1)
+        self.refine = _cbr(w + in_channels, w // 2)  # at 1/1: sharp edges from the input planes
+        self.head = nn.Conv2d(w // 2, n_classes, 1)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         size = x.shape[-2:]
@@ -63,7 +65,8 @@ class TinyFCN(nn.Module):
         e3 = self.res(self.enc3(e2))
         d2 = self.dec2(torch.cat([F.interpolate(e3, size=e2.shape[-2:], mode="bilinear", align_corners=False), e2], 1))
         d1 = self.dec1(torch.cat([F.interpolate(d2, size=e1.shape[-2:], mode="bilinear", align_corners=False), e1], 1))
-        return F.interpolate(self.head(d1), size=size, mode="bilinear", align_corners=False)
+        r = self.refine(torch.cat([F.interpolate(d1, size=size, mode="bilinear", align_corners=False), x], 1))
+        return self.head(r)
 
 
 def build(arch: str, **kwargs) -> nn.Module:

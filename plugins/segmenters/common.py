@@ -74,8 +74,9 @@ class HeightMap:
         h, w = np.asarray(frame.depth).shape
         key = (k.fx, k.fy, k.cx, k.cy, h, w)
         if key != self._key:
-            u = (np.arange(w, dtype=np.float32) + 0.5 - k.cx) / k.fx
-            v = (np.arange(h, dtype=np.float32) + 0.5 - k.cy) / k.fy
+            # pixel (u, v) (integer column, row) sees the optical ray ((u - cx) / fx, (v - cy) / fy, 1)
+            u = (np.arange(w, dtype=np.float32) - k.cx) / k.fx
+            v = (np.arange(h, dtype=np.float32) - k.cy) / k.fy
             uu, vv = np.meshgrid(u, v)
             self._rays = np.stack([uu.ravel(), vv.ravel()]).astype(np.float32)
             self._key = key

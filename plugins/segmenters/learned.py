@@ -8,11 +8,12 @@ the segmenter is built, never when the plugin package is imported.
 Weight file format (``torch.save`` of a plain dict, loaded with ``weights_only=True``)::
 
     {"format": "terraprobe-segmenter", "version": 1, "arch": "tinyfcn-v1",
-     "arch_kwargs": {"in_channels": 4, "n_classes": 3, "width": 16},
-     "classes": ["none", "plants", "water"], "inputs": ["r", "g", "b", "depth"],
+     "arch_kwargs": {"in_channels": 6, "n_classes": 3, "width": 16},
+     "classes": ["none", "plants", "water"], "inputs": ["r", "g", "b", "depth", "height", "normal_z"],
      "depth_scale": 6.0, "size": [160, 120], "state_dict": {...}, "meta": {...}}
 
-``size`` is the (width, height) the network works at: a frame is resized to it (the scale
+``inputs`` names the input planes (:mod:`terraprobe.plugins.segmenters.features`): any of
+``r, g, b, depth, height, normal_z``. ``size`` is the (width, height) the network works at: a frame is resized to it (the scale
 the network was trained at), and the logits are resized back to the frame's size.
 """
 
@@ -26,7 +27,8 @@ from typing import Annotated, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from terraprobe.plugins.segmenters.common import SegmenterError, check_frame, normalised_depth
+from terraprobe.plugins.segmenters.common import SegmenterError, check_frame
+from terraprobe.plugins.segmenters.features import KNOWN_INPUTS, input_planes
 from terraprobe.plugins_api import Segmenter
 from terraprobe.types import SEMANTIC_CLASSES, RGBDFrame, Segmentation
 
@@ -94,7 +96,11 @@ def load_weights(path: str | os.PathLike, name: str = "learned") -> dict:
     return ckpt
 
 
-def save_weights(path: str | os.PathLike, model: Any, *, classes=SEMANTIC_CLASSES, inputs=("r", "g", "b", "depth"),
+#: Input planes of the shipped model (see :mod:`terraprobe.plugins.segmenters.features`).
+DEFAULT_INPUTS: tuple[str, ...] = ("r", "g", "b", "depth", "height", "normal_z")
+
+
+def save_weights(path: str | os.PathLike, model: Any, *, classes=SEMANTIC_CLASSES, inputs=DEFAULT_INPUTS,
                  depth_scale: float = 6.0, size: tuple[int, int] = (160, 120), meta: dict | None = None,
                  half: bool = True) -> Path:
     """Write ``model`` (a :class:`TinyFCN`) in the format :class:`LearnedSegmenter` loads.
@@ -122,7 +128,8 @@ def save_weights(path: str | os.PathLike, model: Any, *, classes=SEMANTIC_CLASSE
 
 
 class LearnedSegmenter(Segmenter):
-    """Runs the network on RGB (+ normalised depth) and takes the arg-max class per pixel."""
+    """Runs the network on the input planes its weights file names (colour, normalised depth,
+    height, normal z) and takes the arg-max class per pixel."""
 
     name = "learned"
     Params = LearnedParams
@@ -146,9 +153,11 @@ class LearnedSegmenter(Segmenter):
         self.weights_path = path
         self.meta = dict(ckpt.get("meta", {}))
         inputs = list(ckpt["inputs"])
-        if inputs not in (["r", "g", "b"], ["r", "g", "b", "depth"]):
-            raise SegmenterError(self.name, "loading weights", f"{str(path)!r}: unsupported inputs {inputs}")
-        self._use_depth = "depth" in inputs
+        unknown = [n for n in inputs if n not in KNOWN_INPUTS]
+        if unknown or not inputs:
+            raise SegmenterError(self.name, "loading weights",
+                                 f"{str(path)!r}: unsupported inputs {unknown or inputs} (known: {', '.join(KNOWN_INPUTS)})")
+        self.inputs = tuple(inputs)
         self._depth_scale = float(ckpt.get("depth_scale", 6.0))
         self.model_classes = tuple(ckpt["classes"])
         try:
@@ -175,16 +184,10 @@ class LearnedSegmenter(Segmenter):
         import torch.nn.functional as F
 
         h, w = check_frame(self.name, frame)
-        x = torch.from_numpy(np.ascontiguousarray(frame.rgb)).permute(2, 0, 1).unsqueeze(0).float().mul_(1 / 255.0)
-        if self._use_depth:
-            d = frame.depth if frame.depth is not None else np.zeros((h, w), np.float32)
-            if np.shape(d) != (h, w):
-                raise SegmenterError(self.name, "segment", f"depth shape {np.shape(d)} differs from the image {(h, w)}")
-            dn = torch.from_numpy(normalised_depth(d, self._depth_scale))[None, None]
-            x = torch.cat([x, dn], 1)
+        if frame.depth is not None and np.shape(frame.depth) != (h, w):
+            raise SegmenterError(self.name, "segment", f"depth shape {np.shape(frame.depth)} differs from the image {(h, w)}")
+        x = torch.from_numpy(input_planes(frame, self.inputs, self.size, self._depth_scale))[None]
         with torch.inference_mode():
-            if self.size is not None and (w, h) != self.size:
-                x = F.interpolate(x, size=(self.size[1], self.size[0]), mode="bilinear", align_corners=False, antialias=True)
             out = self._model(x)
             if out.shape[-2:] != (h, w):
                 out = F.interpolate(out, size=(h, w), mode="bilinear", align_corners=False)

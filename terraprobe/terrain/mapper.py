@@ -36,7 +36,7 @@ from terraprobe.terrain.fusion import fuse
 from terraprobe.terrain.geometry import plane_fit, window_cells
 from terraprobe.terrain.grid import GridGeometry, GridMap
 from terraprobe.terrain.projection import depth_to_points
-from terraprobe.terrain.regions import Regions
+from terraprobe.terrain.regions import GAP_CELLS, Regions
 from terraprobe.terrain.semantics import (
     class_fractions,
     fuse_semantics,
@@ -165,7 +165,7 @@ class TerrainMapper:
             name = seg.classes[k]
             fuse_semantics(self.map[layer_name(name)][box.slices], self.map[variance_layer_name(name)][box.slices],
                            fractions[k].reshape(box.shape))
-        rim = box.grow(1, self.geometry.shape)
+        rim = box.grow(1 + 2 * GAP_CELLS, self.geometry.shape)  # reach old ids across a gap
         codes = self._region_codes(rim)
         changed, touched = self.regions.update(codes, rim)
         dirty = rim.union(changed)

@@ -29,6 +29,22 @@ from terraprobe.terrain.grid import GridGeometry
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 
+#: Cluster tolerance (cells): cells of one class closer than 2 * GAP_CELLS + 1 cells join one
+#: region, as Euclidean cluster extraction does on the paper's segmented cloud. Occlusion leaves
+#: small gaps in what the camera sees of one bush; without a tolerance each piece would be a
+#: region of its own, probed again.
+GAP_CELLS = 2
+
+
+def components(mask: np.ndarray) -> tuple[np.ndarray, int]:
+    """Label the cells of ``mask`` into clusters: 8-connected after bridging gaps of up to
+    ``2 * GAP_CELLS`` cells; only the cells of ``mask`` carry labels (every bridged component
+    grew from cells of ``mask``, so no label is left empty)."""
+    bridged = ndimage.binary_dilation(mask, structure=_EIGHT, iterations=GAP_CELLS) if GAP_CELLS else mask
+    lab, n = ndimage.label(bridged, structure=_EIGHT)
+    lab[~mask] = 0
+    return lab, n
+
 
 @dataclass
 class Region:
@@ -155,7 +171,7 @@ class Regions:
             return rid
 
         for k, cls in enumerate(self.classes):
-            lab, n = ndimage.label(codes == k + 1, structure=_EIGHT)
+            lab, n = components(codes == k + 1)
             if n == 0:
                 continue
             # (component, old id) pairs of this class
@@ -227,7 +243,7 @@ class Regions:
         r = self._regions[rid]
         sl = r.box.slices
         m = self.layer[sl] == rid
-        lab, n = ndimage.label(m, structure=_EIGHT)
+        lab, n = components(m)
         if n == 0:
             del self._regions[rid]
             return EMPTY, set()

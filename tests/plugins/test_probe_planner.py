@@ -41,9 +41,18 @@ def test_downsample_keeps_one_member_per_voxel():
     assert downsample(np.zeros((0, 2)), 0.2).shape == (0, 2)
 
 
-def test_nearest_point_faces_the_robot():
+def test_inset_probes_inside_the_border():
     cm, cells = setup()
     target = NearestProbePlanner().plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
+    px, py = target.point
+    # the region starts at x = 3.0; the default inset keeps the point > 0.15 m inside it, and the
+    # nearest such down-sampled point is within one 0.2 m voxel of that depth
+    assert 3.15 < px <= 3.15 + 0.2 + 1e-9 and abs(py) <= 0.15
+
+
+def test_nearest_point_faces_the_robot():
+    cm, cells = setup()
+    target = NearestProbePlanner(NearestParams(inset=0.0)).plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
     px, py = target.point
     assert 3.0 <= px <= 3.2 and abs(py) <= 0.15  # the region's near edge, on the robot's side
     sx, sy = target.stand

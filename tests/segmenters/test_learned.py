@@ -50,7 +50,7 @@ def test_loads_a_user_weights_file(tmp_path):
 def test_user_model_with_other_class_order_is_remapped(tmp_path):
     from terraprobe.plugins.segmenters._net import TinyFCN
 
-    model = TinyFCN(in_channels=4, n_classes=2, width=8)
+    model = TinyFCN(in_channels=6, n_classes=2, width=8)
     with torch.no_grad():
         model.head.bias[:] = torch.tensor([-10.0, 10.0])
     path = save_weights(tmp_path / "p.pt", model.eval(), classes=("none", "plants"))
@@ -85,7 +85,7 @@ def test_relative_weights_resolved_against_mission_dir(tmp_path):
     from terraprobe.plugins.segmenters._net import TinyFCN
     from terraprobe.plugins_api import PluginContext
 
-    save_weights(tmp_path / "rel.pt", TinyFCN(width=8).eval())
+    save_weights(tmp_path / "rel.pt", TinyFCN(in_channels=6, width=8).eval())
     ctx = PluginContext(mission=None, extras={"mission_dir": str(tmp_path)})
     assert LearnedSegmenter({"weights": "rel.pt"}, ctx).weights_path == tmp_path / "rel.pt"
 

@@ -79,8 +79,8 @@ def test_synthetic_frames_are_deterministic():
 
 def test_tiny_training_lowers_loss_deterministically(tmp_path):
     pytest.importorskip("torch")
-    data = st.frames_to_arrays(st.synthetic_frames(8, 11, 64, 48))
-    kw = dict(n_frames=8, epochs=5, seed=4, size=(64, 48), batch_size=4, width=8, lr=1e-2, data=data)
+    frames = st.synthetic_frames(8, 11, 64, 48)
+    kw = dict(n_frames=8, epochs=5, seed=4, size=(64, 48), batch_size=4, width=8, lr=1e-2, frames=frames)
     m1 = st.train(tmp_path / "a.pt", **kw)
     m2 = st.train(tmp_path / "b.pt", **kw)
     assert m1["steps"] == 10
@@ -92,12 +92,25 @@ def test_tiny_training_lowers_loss_deterministically(tmp_path):
 
     seg = LearnedSegmenter({"weights": str(tmp_path / "a.pt")})
     assert seg.meta["seed"] == 4 and seg.size == (64, 48)
+    assert seg.inputs == ("r", "g", "b", "depth", "height", "normal_z")
 
 
 def test_train_reports_progress(tmp_path):
     pytest.importorskip("torch")
     lines = []
-    data = st.frames_to_arrays(st.synthetic_frames(4, 1, 32, 24))
-    st.train(tmp_path / "p.pt", n_frames=4, epochs=2, seed=0, size=(32, 24), batch_size=4, width=8, data=data,
+    frames = st.synthetic_frames(4, 1, 32, 24)
+    st.train(tmp_path / "p.pt", n_frames=4, epochs=2, seed=0, size=(32, 24), batch_size=4, width=8, frames=frames,
              progress=lines.append)
     assert any(line.startswith("epoch 2/2") for line in lines)
+
+
+def test_train_with_rgb_only_inputs(tmp_path):
+    pytest.importorskip("torch")
+    frames = st.synthetic_frames(4, 2, 32, 24)
+    st.train(tmp_path / "rgb.pt", epochs=1, seed=0, size=(32, 24), batch_size=4, width=8, frames=frames,
+             inputs=("r", "g", "b"))
+    from terraprobe.plugins.segmenters import LearnedSegmenter
+
+    seg = LearnedSegmenter({"weights": str(tmp_path / "rgb.pt")})
+    assert seg.inputs == ("r", "g", "b")
+    assert seg.segment(frames[0]).labels.shape == (24, 32)

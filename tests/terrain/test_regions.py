@@ -32,6 +32,37 @@ def test_new_grow_merge_keeps_oldest_id():
     assert cells.shape == (23, 2) and np.allclose(cells[0], [0.25, 0.25])  # cell (2, 2) centre
 
 
+def test_small_gaps_are_bridged_into_one_region():
+    # GAP_CELLS = 2: pieces up to 4 cells apart are one cluster (occlusion gaps), 5 apart are two
+    from terraprobe.terrain.regions import GAP_CELLS
+
+    assert GAP_CELLS == 2
+    regions, layer = make()
+    codes = np.zeros((20, 20), np.int8)
+    codes[2, 2:4] = 1
+    codes[2, 8:10] = 1  # columns 4..7 empty: a 4-cell gap
+    codes[2, 15:17] = 1  # columns 10..14 empty: a 5-cell gap
+    regions.update(codes, Box(0, 20, 0, 20))
+    assert regions.ids() == [1, 2]
+    assert regions.info(1).size == 4 and regions.info(2).size == 2
+    assert layer[2, 5] == 0  # the bridge itself carries no label
+
+
+def test_resolve_follows_merges():
+    regions, layer = make()
+    full = Box(0, 20, 0, 20)
+    codes = np.zeros((20, 20), np.int8)
+    codes[2:4, 2:4] = 1
+    codes[2:4, 12:14] = 1
+    regions.update(codes, full)
+    codes[2:4, 4:12] = 1
+    regions.update(codes, full)
+    assert regions.resolve(2) == 1 and regions.resolve(1) == 1
+    codes[:] = 0
+    regions.update(codes, full)
+    assert regions.resolve(2) is None
+
+
 def test_diagonal_cells_connect_and_classes_stay_apart():
     regions, layer = make()
     codes = np.zeros((20, 20), np.int8)
@@ -48,12 +79,12 @@ def test_merge_keeps_higher_collapsibility_and_a_single_probe_result():
     full = Box(0, 20, 0, 20)
     codes = np.zeros((20, 20), np.int8)
     codes[2:4, 2:4] = 1
-    codes[2:4, 8:10] = 1
+    codes[2:4, 12:14] = 1  # 8 cells apart: more than the 2 * GAP_CELLS tolerance
     codes[12:14, 2:4] = 1
     regions.update(codes, full)
     regions.set_probe(1, 0.2, 0.01)
     regions.set_probe(2, 0.9, 0.01)  # 1 and 2 probed; 3 not
-    codes[2:4, 4:8] = 1  # join 1 and 2
+    codes[2:4, 4:12] = 1  # join 1 and 2
     regions.update(codes, full)
     assert regions.ids() == [1, 3]
     assert regions.info(1).collapsibility == 0.9  # the higher (safer) result
@@ -67,13 +98,13 @@ def test_split_and_vanish():
     regions, layer = make()
     full = Box(0, 20, 0, 20)
     codes = np.zeros((20, 20), np.int8)
-    codes[2, 2:12] = 1
+    codes[2, 2:17] = 1
     regions.update(codes, full)
     regions.set_probe(1, 0.5, 0.01)
-    codes[2, 5] = 0  # cut: 3 cells | 6 cells; the larger part keeps id 1, the other inherits C
+    codes[2, 5:10] = 0  # a 5-cell cut, wider than the gap tolerance: 3 cells | 7 cells
     regions.update(codes, full)
-    assert regions.ids() == [1, 2]
-    assert regions.info(1).size == 6 and regions.info(2).size == 3
+    assert regions.ids() == [1, 2]  # the larger part keeps id 1, the other inherits C
+    assert regions.info(1).size == 7 and regions.info(2).size == 3
     assert regions.info(2).collapsibility == 0.5
     codes[:] = 0
     regions.update(codes, full)
