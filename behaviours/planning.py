@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from terraprobe.behaviours.base import MissionBehaviour, Status
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.errors import NoPathError, NoProbePointError, StartBlockedError
+from terraprobe.navigation import nearest_index
 from terraprobe.plugins_api import ProbeTarget
 from terraprobe.services import PluginCallError
 from terraprobe.types import Path
@@ -30,12 +32,21 @@ def nearest_free(costmap, xy: tuple[float, float], radius: float) -> tuple[float
     return (float(best[0]), float(best[1]))
 
 
+class PlanPathParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    #: keep the current path unless a new one is cheaper by this fraction: with two near-equal
+    #: ways round an obstacle, replanning every tick would otherwise flip between them
+    hysteresis: float = Field(0.1, ge=0, lt=1)
+
+
 class PlanPath(MissionBehaviour):
     """Plan from the robot to the goal on the current costmap; writes ``path``.
 
     FAILURE on a typed "no path" (the runner turns it into outcome ``no_path``).
     """
 
+    Params = PlanPathParams
+    reads = ("path",)
     writes = ("path",)
 
     def update(self) -> Status:
@@ -65,11 +76,29 @@ class PlanPath(MissionBehaviour):
         if not isinstance(path, Path) or len(path.points) == 0:
             return self.plugin_failed(PluginCallError(f"{label} returned {type(path).__name__}, expected a non-empty Path"))
         services.no_path_reason = None
+        path = self._keep_previous(path, costmap, start)
         self.bb.path = path
         if services.recorder is not None:
             services.recorder.log_path(path.points)
         self.feedback_message = f"{path.length:.1f} m"
         return Status.SUCCESS
+
+
+    def _keep_previous(self, new: Path, costmap, start: tuple[float, float]) -> Path:
+        """The previous path from the robot on, if still free and not much dearer than ``new``."""
+        old = self.get("path")
+        if old is None or len(old.points) < 2 or self.params.hysteresis == 0:
+            return new
+        rest = old.points[nearest_index(old.points, np.asarray(start)):]
+        if len(rest) < 2 or np.linalg.norm(rest[0] - np.asarray(start)) > 0.3:
+            return new
+        if not np.allclose(rest[-1], new.points[-1], atol=costmap.geometry.resolution):
+            return new  # the goal end moved
+        old_cost = costmap.path_cost(np.vstack([np.asarray(start)[None], rest]))
+        new_cost = costmap.path_cost(new.points)
+        if np.isfinite(old_cost) and new_cost >= (1.0 - self.params.hysteresis) * old_cost:
+            return Path(rest, old_cost, dict(old.meta, kept=True))
+        return new
 
 
 class SelectProbePoint(MissionBehaviour):

@@ -179,8 +179,9 @@ class MissionRunner:
         truth = self.rig.ground_truth(x, y)
         if truth is not None and truth.patch is not None and truth.patch not in self.regions_entered:
             self.regions_entered.append(truth.patch)
-        problem = self.services.footprint_problem(state.pose.xy)
-        if problem is not None and problem != "unobserved ground":
+        moved = math.hypot(x - px, y - py) > 0.02  # a region growing under a standing robot is no step
+        problem = self.services.footprint_problem(state.pose.xy) if moved else None
+        if problem is not None:
             if not (self.services.policy.allow_questionable and problem.startswith("questionable")):
                 self.safety_violations.append({"t": round(self.rig.time, 2), "at": [round(x, 2), round(y, 2)], "problem": problem})
         self.services.mark_stood_on()

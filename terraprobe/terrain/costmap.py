@@ -40,6 +40,18 @@ class Costmap:
         out[ok] = self.cost[ij[ok, 0], ij[ok, 1]]
         return out
 
+    def path_cost(self, points: np.ndarray) -> float:
+        """Cost of following (N, 2) ``points`` (m): each segment's length times the mean of its
+        end cells' costs, as the grid planners count it; inf when a point is lethal."""
+        points = np.asarray(points, dtype=np.float64)
+        if len(points) < 2:
+            return 0.0
+        c = self.cost_at(points)
+        if not np.all(np.isfinite(c)):
+            return float("inf")
+        seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+        return float(np.sum(seg * 0.5 * (c[:-1] + c[1:])))
+
     def is_lethal(self, xy: np.ndarray) -> np.ndarray:
         """Whether (N, 2) positions (m) are lethal or outside the map."""
         return ~np.isfinite(self.cost_at(xy))

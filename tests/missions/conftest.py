@@ -1,0 +1,88 @@
+"""Shared mission runs: each bundled mission is run once per test session, tick by tick, with
+a snapshot of what the tests check taken after every tick (real pybullet physics)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from terraprobe.loader import load_mission
+from terraprobe.plugin_manager import load_registry
+from terraprobe.rig import ArmPhase
+from terraprobe.runner import MissionRunner
+
+
+@dataclass
+class Snapshot:
+    tick: int
+    t: float
+    running: str
+    xy: np.ndarray
+    speed: float
+    arm: ArmPhase
+    patch_t: dict[str, float]  # patch -> mean traversability over its observed cells (NaN: none)
+    path_patches: set[str]  # patches the current path crosses
+    probes: int
+
+
+@dataclass
+class Run:
+    mission: object
+    report: dict
+    snapshots: list[Snapshot] = field(default_factory=list)
+    runner: MissionRunner | None = None
+
+    def first(self, predicate):
+        return next((s for s in self.snapshots if predicate(s)), None)
+
+
+def _patch_masks(mission, geometry):
+    xs, ys = geometry.cell_centres()
+    return {p.name: p.area.contains(xs, ys) for p in mission.world.patches}
+
+
+def run_mission(name: str, out_dir: Path, overrides=(), record: bool = False, max_ticks: int = 5000) -> Run:
+    registry = load_registry(autoload=False)
+    loaded = load_mission(name, list(overrides), registry)
+    runner = MissionRunner(loaded, registry, out_dir=out_dir, record=record)
+    runner.setup()
+    masks = _patch_masks(loaded.mission, runner.mapper.map.geometry)
+    run = Run(loaded.mission, {}, runner=runner)
+    geo = runner.mapper.map.geometry
+    while runner.outcome is None and runner.ticks < max_ticks:
+        info = runner.tick()
+        state = runner.rig.state()
+        trav = runner.mapper.map["traversability"]
+        patch_t = {}
+        for pname, mask in masks.items():
+            values = trav[mask & runner.mapper.observed]
+            values = values[np.isfinite(values)]
+            patch_t[pname] = float(np.mean(values)) if len(values) else float("nan")
+        path = runner.blackboard.get("path")
+        crossed = set()
+        if path is not None:
+            ij = geo.world_to_cell(path.points)
+            ij = ij[geo.inside(ij)]
+            crossed = {p for p, m in masks.items() if m[ij[:, 0], ij[:, 1]].any()}
+        run.snapshots.append(Snapshot(info.tick, info.sim_time, info.running, state.pose.xy.copy(), state.speed,
+                                      runner.rig.arm_status().phase, patch_t, crossed, info.probes))
+    run.report = runner.finish()
+    return run
+
+
+@pytest.fixture(scope="session")
+def mission_runs(tmp_path_factory):
+    """name -> Run, computed on first use and kept for the session."""
+    cache: dict[tuple, Run] = {}
+
+    def get(name: str, *overrides: str) -> Run:
+        key = (name, overrides)
+        if key not in cache:
+            out = tmp_path_factory.mktemp(name)
+            cache[key] = run_mission(name, out, overrides)
+        return cache[key]
+
+    return get
