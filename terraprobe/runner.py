@@ -25,6 +25,7 @@ from terraprobe.components import create
 from terraprobe.loader import LoadedMission
 from terraprobe.plugin_manager import Registry
 from terraprobe.plugins_api import PluginContext
+from terraprobe.rig import ArmPhase
 from terraprobe.errors import PluginError
 from terraprobe.services import MissionServices
 from terraprobe.trees import build_tree
@@ -179,7 +180,9 @@ class MissionRunner:
         truth = self.rig.ground_truth(x, y)
         if truth is not None and truth.patch is not None and truth.patch not in self.regions_entered:
             self.regions_entered.append(truth.patch)
-        moved = math.hypot(x - px, y - py) > 0.02  # a region growing under a standing robot is no step
+        # a step is the base moving with the arm stowed: a region growing under a standing robot,
+        # or the trunk leaning over planted feet to probe, is no step
+        moved = math.hypot(x - px, y - py) > 0.02 and self.rig.arm_status().phase == ArmPhase.STOWED
         problem = self.services.footprint_problem(state.pose.xy) if moved else None
         if problem is not None:
             if not (self.services.policy.allow_questionable and problem.startswith("questionable")):
