@@ -53,7 +53,8 @@ class Crust:
         for b in bodies:
             p.changeDynamics(b, -1, lateralFriction=1.0, **kw, physicsClientId=cid)
             p.changeVisualShape(b, -1, textureUniqueId=texture, physicsClientId=cid)
-        ij = np.floor(np.asarray(centres) / size).astype(int)  # centres sit mid-cell
+        c = np.asarray(centres, dtype=float)
+        ij = np.round((c - c.min(axis=0)) / size).astype(int)  # tile indices on the crust's own grid
         cells = {b: (int(i), int(j)) for b, (i, j) in zip(bodies, ij)}
         return cls(p, cid, bodies, float(spec.capacity), cells=cells)
 

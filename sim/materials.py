@@ -31,6 +31,10 @@ VOID_DEPTH = 0.6
 CRUST_THICKNESS = 0.03
 #: Crust tile side (m).
 TILE_SIZE = 0.1
+#: Side of one tile of the collapsible crust (m): two ground cells. Every tile is a pybullet body
+#: that costs time on every physics step; at 0.1 m a 2 m x 7 m bush took six times the physics
+#: time of the rest of the world, at 0.2 m a quarter of that.
+CRUST_TILE_SIZE = 0.2
 #: Default pit depth when a pit patch gives none (m).
 PIT_DEPTH = 1.0
 

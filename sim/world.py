@@ -23,7 +23,7 @@ import numpy as np
 from terraprobe.rig import GroundTruth
 from terraprobe.sim import visuals
 from terraprobe.sim.crust import Crust
-from terraprobe.sim.materials import CRUST_THICKNESS, PIT_DEPTH, TILE_SIZE, VOID_DEPTH, MaterialSpec
+from terraprobe.sim.materials import CRUST_THICKNESS, CRUST_TILE_SIZE, PIT_DEPTH, TILE_SIZE, VOID_DEPTH, MaterialSpec
 from terraprobe.sim.raster import Grid, merge_rects
 from terraprobe.types import SEMANTIC_CLASSES
 
@@ -151,11 +151,18 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
     visuals._mesh_bodies(p, cid, V, I, (1, 1, 1, 1), UV, tex)
 
     # ---- collapsible crust ---------------------------------------------------------------
-    tiles = np.argwhere(keys == COLLAPSIBLE)
-    if len(tiles):
-        pos = np.stack([cx[tiles[:, 0], tiles[:, 1]], cy[tiles[:, 0], tiles[:, 1]]], axis=1)
+    collapsible = keys == COLLAPSIBLE
+    if collapsible.any():
+        # one crust tile per 2 x 2 ground cells that holds any collapsible cell (a tile that also
+        # covers hard ground just rests on it)
+        k = int(round(CRUST_TILE_SIZE / TILE_SIZE))
+        nx, ny = collapsible.shape
+        padded = np.zeros((-(-nx // k) * k, -(-ny // k) * k), dtype=bool)
+        padded[:nx, :ny] = collapsible
+        blocks = np.argwhere(padded.reshape(padded.shape[0] // k, k, padded.shape[1] // k, k).any(axis=(1, 3)))
+        pos = np.stack([grid.x0 + (blocks[:, 0] + 0.5) * CRUST_TILE_SIZE, grid.y0 + (blocks[:, 1] + 0.5) * CRUST_TILE_SIZE], axis=1)
         spec = materials["collapsible"]
-        sim.crust = Crust.build(p, cid, pos, TILE_SIZE, CRUST_THICKNESS, spec, tex)
+        sim.crust = Crust.build(p, cid, pos, CRUST_TILE_SIZE, CRUST_THICKNESS, spec, tex)
         for b in sim.crust.bodies:
             sim.terrain_bodies.add(b)
 

@@ -34,8 +34,9 @@ Progress = Callable[[str], None] | None
 #: Classes whose IoU makes the mIoU (the questionable ones).
 MIOU_CLASSES: tuple[str, ...] = ("plants", "water")
 
-#: Default working size (width, height) of the network, px.
-DEFAULT_SIZE: tuple[int, int] = (160, 120)
+#: Default working size (width, height) of the network, px, and the training crop.
+DEFAULT_SIZE: tuple[int, int] = (240, 180)
+DEFAULT_CROP: tuple[int, int] | None = (160, 120)
 
 
 def _say(progress: Progress, msg: str) -> None:
@@ -476,7 +477,8 @@ def frames_to_planes(frames: Sequence[RGBDFrame], inputs: Sequence[str], size: t
 
 
 def train(out_path: str | Path, n_frames: int = 600, epochs: int = 16, seed: int = 0, *,
-          size: tuple[int, int] = DEFAULT_SIZE, source: str = "rig", batch_size: int = 16, lr: float = 4e-3,
+          size: tuple[int, int] = DEFAULT_SIZE, crop: tuple[int, int] | None = DEFAULT_CROP, source: str = "rig",
+          batch_size: int = 16, lr: float = 4e-3,
           width: int = 16, inputs: Sequence[str] | None = None, val_frames: int = 48, max_steps: int | None = None,
           views_per_scene: int = 12, frames: Sequence[RGBDFrame] | None = None,
           progress: Progress = None) -> dict[str, Any]:
@@ -487,6 +489,11 @@ def train(out_path: str | Path, n_frames: int = 600, epochs: int = 16, seed: int
     ``epochs``, ``--seed`` -> ``seed``; ``progress`` receives one line of text per step of
     interest (pass ``print``). Deterministic: the same arguments (and torch thread count) give
     the same weights and losses. Validation frames are rendered with seed ``seed + 1_000_003``.
+
+    ``size`` is the (width, height) the network works at (frames are resized to it, in training
+    and at inference); ``crop`` = (width, height) trains on one random window of that size per
+    batch, which keeps a step cheap while the network learns at the finer ``size`` (None: whole
+    frames).
 
     ``inputs``: the input planes (default
     :data:`terraprobe.plugins.segmenters.learned.DEFAULT_INPUTS`: colour, depth, height,
@@ -539,6 +546,10 @@ def train(out_path: str | Path, n_frames: int = 600, epochs: int = 16, seed: int
                 break
             idx = torch.from_numpy(order[b * batch_size:(b + 1) * batch_size])
             xb, yb = x_all[idx].float(), y_all[idx].float()
+            if crop is not None:  # one random window per batch (the network is fully convolutional)
+                cw, ch = min(crop[0], size[0]), min(crop[1], size[1])
+                ox, oy = int(rng.integers(0, size[0] - cw + 1)), int(rng.integers(0, size[1] - ch + 1))
+                xb, yb = xb[..., oy:oy + ch, ox:ox + cw], yb[..., oy:oy + ch, ox:ox + cw]
             flip = torch.from_numpy(rng.random(len(idx)) < 0.5)
             xb[flip], yb[flip] = xb[flip].flip(-1), yb[flip].flip(-1)
             if colour:
@@ -559,7 +570,7 @@ def train(out_path: str | Path, n_frames: int = 600, epochs: int = 16, seed: int
             break
     train_s = time.perf_counter() - t1
     meta = {"seed": seed, "n_frames": n, "epochs": epochs, "steps": step, "source": "frames" if given else source,
-            "size": list(size), "final_loss": losses[-1] if losses else None}
+            "size": list(size), "crop": list(crop) if crop is not None else None, "inputs": list(inputs), "final_loss": losses[-1] if losses else None}
     out = save_weights(out_path, model.eval(), inputs=inputs, depth_scale=depth_scale, size=size, meta=meta)
     metrics: dict[str, Any] = {"losses": losses, "final_loss": losses[-1] if losses else float("nan"), "steps": step,
                                "train_seconds": train_s, "render_seconds": render_s, "out": str(out)}

@@ -43,25 +43,30 @@ class HsvParams(BaseModel):
     [0, 1], texture in grey levels (mean |Laplacian| of the 8-bit V channel), heights in m.
 
     A hue range ``[lo, hi]`` with ``lo > hi`` wraps around 360 (e.g. ``[340, 20]`` for red).
+
+    The defaults were tuned (coordinate search, mIoU) on 48 frames the pybullet rig renders with
+    seed 7 (neither the training nor the held-out seed). The rig renders flat faces without
+    noise, so a texture floor of 0.5 suffices there; on a real, noisy camera raise
+    ``plants_min_texture`` (4-8) and use a 3-5 px opening.
     """
 
     model_config = ConfigDict(extra="forbid", strict=True)
 
     plants_hue: Annotated[list[Hue], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [65.0, 165.0])
-    plants_min_saturation: Unit = 0.25
+    plants_min_saturation: Unit = 0.35
     plants_min_value: Unit = 0.08
-    plants_min_texture: Annotated[float, Field(ge=0, le=255)] = 6.0
+    plants_min_texture: Annotated[float, Field(ge=0, le=255)] = 0.5
     water_hue: Annotated[list[Hue], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [180.0, 250.0])
-    water_min_saturation: Unit = 0.2
+    water_min_saturation: Unit = 0.3
     water_min_value: Unit = 0.08
-    water_max_texture: Annotated[float, Field(ge=0, le=255)] = 12.0
+    water_max_texture: Annotated[float, Field(ge=0, le=255)] = 20.0
     #: m above map z = 0; pixels higher than this are not water. ``null`` disables the height cue.
-    water_max_height: Annotated[float, Field(gt=0, le=5)] | None = 0.15
+    water_max_height: Annotated[float, Field(gt=0, le=5)] | None = 0.06
     #: Side (px, odd) of the box over which the Laplacian energy is averaged.
-    texture_window: Annotated[int, Field(ge=1, le=31)] = 7
+    texture_window: Annotated[int, Field(ge=1, le=31)] = 17
     #: Side (px) of the square opening / closing kernels; 0 or 1 disables the step.
-    open_kernel: Kernel = 3
-    close_kernel: Kernel = 5
+    open_kernel: Kernel = 0
+    close_kernel: Kernel = 0
 
     @model_validator(mode="after")
     def _odd_window(self) -> "HsvParams":
@@ -100,6 +105,8 @@ class HsvSegmenter(Segmenter):
         self._close = cv2.getStructuringElement(cv2.MORPH_RECT, (p.close_kernel,) * 2) if p.close_kernel > 1 else None
         self._heights = HeightMap()
         self._win = cv2.getStructuringElement(cv2.MORPH_RECT, (p.texture_window, p.texture_window))
+        # the texture of a pixel sees window/2 + 1 px around it (box + 3x3 Laplacian): grow by that
+        self._grow = cv2.getStructuringElement(cv2.MORPH_RECT, (p.texture_window + 2, p.texture_window + 2))
 
     def _clean(self, mask: np.ndarray) -> np.ndarray:
         cv2 = self._cv2
@@ -123,7 +130,7 @@ class HsvSegmenter(Segmenter):
         plants &= cv2.inRange(val, int(np.ceil(p.plants_min_value * 255)), 255)
         textured = cv2.inRange(energy, int(np.ceil(p.plants_min_texture)), 255)
         flat_green = cv2.bitwise_and(plants, cv2.bitwise_not(textured))
-        flat_green = cv2.dilate(cv2.morphologyEx(flat_green, cv2.MORPH_OPEN, win), win)
+        flat_green = cv2.dilate(cv2.morphologyEx(flat_green, cv2.MORPH_OPEN, win), self._grow)
         plants &= textured
         plants &= cv2.bitwise_not(flat_green)
 
@@ -133,7 +140,7 @@ class HsvSegmenter(Segmenter):
         # flat (low-texture) water, grown back by the window to recover its own edges (the
         # edge itself is textured), limited to water-coloured pixels
         flat = cv2.bitwise_and(water, cv2.inRange(energy, 0, int(np.floor(p.water_max_texture))))
-        water &= cv2.dilate(flat, win)
+        water &= cv2.dilate(flat, self._grow)
         if frame.depth is not None and np.shape(frame.depth) == (h, w):
             z, down = self._heights.heights(frame, with_rays=True)
             with np.errstate(invalid="ignore"):

@@ -18,6 +18,8 @@ def mission(patches=(), relief=(), bounds=(-1.0, -2.5, 6.0, 2.5), ground="hard",
             "seed": seed,
             "world": {"bounds": list(bounds), "ground": ground, "patches": list(patches), "relief": list(relief)},
             "goal": {"position": [5.0, 0.0]},
+            # the probe tests press out to 0.77 m: the rig's full band, beyond the missions' default
+            "probing": {"reach": [0.4, 0.8]},
             **extra,
         }
     )
