@@ -219,8 +219,10 @@ class MissionRunner:
                 self.rig.arm_retract()
             except Exception:
                 pass
-        if self.tree is not None:
-            self.tree.interrupt()  # every running behaviour is terminated exactly once
+        if self.tree is not None and self.tree.root.status == py_trees.common.Status.RUNNING:
+            # stop every behaviour still running; py_trees skips those already INVALID, so each
+            # running behaviour is terminated exactly once (and the probe retracts its arm)
+            self.tree.root.stop(py_trees.common.Status.INVALID)
 
     def _log_tick(self, info: TickInfo) -> None:
         rec = self.recorder
@@ -283,6 +285,11 @@ class MissionRunner:
                 self.recorder.close()
             except Exception as exc:
                 print(f"warning: closing the recording failed: {exc}", file=sys.stderr)
+        if self.tree is not None:
+            try:
+                self.tree.shutdown()
+            except Exception as exc:
+                print(f"warning: shutting the tree down failed: {exc}", file=sys.stderr)
         if self.rig is not None:
             self.rig.close()
 

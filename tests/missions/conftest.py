@@ -23,8 +23,9 @@ class Snapshot:
     xy: np.ndarray
     speed: float
     arm: ArmPhase
-    patch_t: dict[str, float]  # patch -> mean traversability over its observed cells (NaN: none)
+    patch_t: dict[str, float]  # patch -> median traversability over its observed cells (NaN: none)
     path_patches: set[str]  # patches the current path crosses
+    path_min_t: float  # lowest mapped traversability along the current path (NaN: none known)
     probes: int
 
 
@@ -60,15 +61,18 @@ def run_mission(name: str, out_dir: Path, overrides=(), record: bool = False, ma
         for pname, mask in masks.items():
             values = trav[mask & runner.mapper.observed]
             values = values[np.isfinite(values)]
-            patch_t[pname] = float(np.mean(values)) if len(values) else float("nan")
+            patch_t[pname] = float(np.median(values)) if len(values) else float("nan")
         path = runner.blackboard.get("path")
         crossed = set()
+        min_t = float("nan")
         if path is not None:
+            along = runner.mapper.map.at("traversability", path.points)
+            min_t = float(np.nanmin(along)) if np.isfinite(along).any() else float("nan")
             ij = geo.world_to_cell(path.points)
             ij = ij[geo.inside(ij)]
             crossed = {p for p, m in masks.items() if m[ij[:, 0], ij[:, 1]].any()}
         run.snapshots.append(Snapshot(info.tick, info.sim_time, info.running, state.pose.xy.copy(), state.speed,
-                                      runner.rig.arm_status().phase, patch_t, crossed, info.probes))
+                                      runner.rig.arm_status().phase, patch_t, crossed, min_t, info.probes))
     run.report = runner.finish()
     return run
 

@@ -1,0 +1,148 @@
+"""The runner: preemption, plugin failures, the CLI's outputs and the rerun recording."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+
+import numpy as np
+import py_trees
+import pytest
+
+from terraprobe.cli import main
+from terraprobe.loader import load_mission
+from terraprobe.plugin_manager import Component, load_registry
+from terraprobe.rig import ArmPhase
+from terraprobe.runner import MissionRunner
+
+pytestmark = [pytest.mark.sim, pytest.mark.slow]
+Status = py_trees.common.Status
+
+
+def _runner(tmp_path, *overrides, registry=None, record=False):
+    registry = registry or load_registry(autoload=False)
+    loaded = load_mission("plants-on-soft-soil", list(overrides), registry)
+    runner = MissionRunner(loaded, registry, out_dir=tmp_path, record=record)
+    runner.setup()
+    return runner
+
+
+def _tick_until_probing(runner, limit=400):
+    while runner.ticks < limit:
+        runner.tick()
+        tip = runner.tree.tip()
+        if tip is not None and tip.name == "probe" and runner.rig.arm_status().phase in (ArmPhase.PRESSING, ArmPhase.HOLDING):
+            return
+    pytest.fail("the robot never started probing")
+
+
+def _count_terminations(root):
+    counts: Counter = Counter()
+    for behaviour in root.iterate():
+        original = behaviour.terminate
+
+        def wrapped(new_status, _b=behaviour, _orig=original):
+            counts[id(_b)] += 1
+            _orig(new_status)
+
+        behaviour.terminate = wrapped
+    return counts
+
+
+def test_goal_reached_while_probing_retracts_the_arm_and_terminates_each_running_behaviour_once(tmp_path):
+    runner = _runner(tmp_path)
+    try:
+        _tick_until_probing(runner)
+        running = [b for b in runner.tree.root.iterate() if b.status == Status.RUNNING]
+        assert any(b.name == "probe" for b in running)
+        counts = _count_terminations(runner.tree.root)
+        runner.mission.goal.position = [float(v) for v in runner.rig.state().pose.xy]  # the goal moves here
+        runner.tick()
+        assert runner.outcome == "reached"
+        for b in running:
+            assert counts[id(b)] == 1, f"{b.name} terminated {counts[id(b)]} times"
+        runner.rig.step(2.0)
+        assert runner.rig.arm_status().phase == ArmPhase.STOWED
+    finally:
+        runner.finish()
+
+
+def test_abort_while_probing_retracts_the_arm(tmp_path):
+    runner = _runner(tmp_path)
+    try:
+        _tick_until_probing(runner)
+        running = [b for b in runner.tree.root.iterate() if b.status == Status.RUNNING]
+        counts = _count_terminations(runner.tree.root)
+        runner.services.abort("operator pressed stop")
+        runner.tick()
+        assert runner.outcome == "aborted" and runner.reason == "operator pressed stop"
+        assert all(counts[id(b)] == 1 for b in running)
+        assert runner.rig.arm_status().phase in (ArmPhase.RETRACTING, ArmPhase.STOWED)
+        runner.rig.step(2.0)
+        assert runner.rig.arm_status().phase == ArmPhase.STOWED
+    finally:
+        report = runner.finish()
+    assert report["outcome"] == "aborted"
+    assert (tmp_path / "report.json").exists() and (tmp_path / "map.png").exists()
+
+
+class RaisingSegmenter:
+    def __init__(self, params, context):
+        self.calls = 0
+
+    def segment(self, frame):
+        self.calls += 1
+        if self.calls >= 3:
+            raise RuntimeError("model file corrupted")
+        from terraprobe.types import Segmentation
+
+        return Segmentation(np.zeros(frame.depth.shape, np.uint8))
+
+
+def test_a_plugin_that_raises_aborts_the_mission_safely_and_is_named(tmp_path):
+    registry = load_registry(autoload=False)
+    registry.components["segmenter"]["flaky"] = Component("segmenter", "flaky", RaisingSegmenter, "flaky-plugin", "flaky-dist")
+    runner = _runner(tmp_path, "plugins.segmenter.use=flaky", registry=registry)
+    runner.run()
+    report = runner.finish()
+    assert report["outcome"] == "aborted"
+    assert "segmenter 'flaky'" in report["reason"] and "model file corrupted" in report["reason"]
+    assert report["ticks"] == 3
+    assert runner.rig is not None
+    saved = json.loads((tmp_path / "report.json").read_text())
+    assert saved["outcome"] == "aborted"
+
+
+def test_cli_run_writes_report_picture_and_a_recording_rerun_can_read(tmp_path, capsys):
+    from terraprobe.viz.rrd import entity_paths, verify
+
+    out = tmp_path / "run"
+    code = main(["run", "plants-on-soft-soil", "--out", str(out), "--record", "--set", "limits.sim_time=25"])
+    printed = capsys.readouterr().out
+    assert "tick" in printed and "probes" in printed  # live progress
+    report = json.loads((out / "report.json").read_text())
+    assert code == (0 if report["outcome"] == "reached" else 1)
+    assert report["outcome"] == "timeout"  # 25 s is enough to probe the bush, not to arrive
+    for key in ("mission", "outcome", "sim_time_s", "wall_time_s", "ticks", "distance_m", "probes",
+                "falls", "regions_entered", "final_pose", "reason"):
+        assert key in report
+    assert report["probes"] and report["probes"][0]["region"] == "bush"
+    assert (out / "map.png").stat().st_size > 10_000
+    rrd = out / "mission.rrd"
+    verify(rrd)
+    entities = entity_paths(rrd)
+    for entity in ("camera/rgb", "camera/depth", "camera/segmentation", "map/traversability", "world/robot",
+                   "world/trajectory", "world/path", "world/probes", "probe/force", "tree/status"):
+        assert entity in entities, f"{entity} missing from {sorted(entities)}"
+
+
+def test_cli_run_with_an_invalid_mission_exits_2_and_still_writes_a_report(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("terraprobe: 1\nname: bad\nworld: {bounds: [0, 0, 10, 10]}\ngoal: {position: [5, 5]}\nterrain: {resolution: -1}\n")
+    out = tmp_path / "out"
+    assert main(["run", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}:5: terrain.resolution" in err and "Traceback" not in err
+    report = json.loads((out / "report.json").read_text())
+    assert report["outcome"] == "error" and report["problems"]
+    assert (out / "map.png").exists()
