@@ -52,5 +52,5 @@ class RegionUnprobed(MissionBehaviour):
         rid = self.current_region()
         if rid is None:
             return self.fail("no region")
-        known = self.services.mapper.regions.info(rid).collapsibility is not None
+        known = self.services.mapper.regions.region(rid).collapsibility is not None
         return self.fail(f"region {rid} already probed") if known else Status.SUCCESS

@@ -6,6 +6,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import MissionBehaviour, Status
+from terraprobe.navigation import disk_offsets, points_ahead
 from terraprobe.services import PluginCallError
 from terraprobe.types import Segmentation
 
@@ -53,29 +54,25 @@ class DetectQuestionable(MissionBehaviour):
     writes = ("region",)
 
     def update(self) -> Status:
-        from terraprobe.navigation import points_ahead
-
         services = self.services
         path = self.get("path")
         if path is None:
             return self.fail("no path")
         ahead = points_ahead(path.points, services.rig.state().pose.xy, self.params.lookahead, services.mapper.map.geometry.resolution)
-        region_layer = services.mapper.map["region"]
         geom = services.mapper.map.geometry
-        reach = self.params.margin + services.footprint_radius
-        from terraprobe.navigation import disk_offsets
-
-        offsets = disk_offsets(reach, geom.resolution)
-        for point in ahead:  # nearest first along the path
-            cells = geom.world_to_cell(point[None])[0] + offsets
-            cells = cells[geom.inside(cells)]
-            ids = np.unique(region_layer[cells[:, 0], cells[:, 1]])
-            for rid in ids[ids > 0]:
-                rid = int(rid)
-                if rid in {services.mapper.regions.resolve(a) for a in services.avoid_regions}:
-                    continue
-                if services.mapper.regions.info(rid).collapsibility is None:
-                    self.bb.region = rid
-                    self.feedback_message = f"region {rid} ahead"
-                    return Status.SUCCESS
+        offsets = disk_offsets(self.params.margin + services.footprint_radius, geom.resolution)
+        # every cell within the margin of every point ahead, nearest point first
+        cells = (geom.world_to_cell(ahead)[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
+        cells = cells[geom.inside(cells)]
+        ids = services.mapper.map["region"][cells[:, 0], cells[:, 1]]
+        ids = ids[ids > 0]
+        _, first = np.unique(ids, return_index=True)
+        resolve = services.mapper.regions.resolve
+        avoided = {resolve(a) for a in services.avoid_regions}
+        for rid in ids[np.sort(first)]:  # in order along the path
+            rid = int(rid)
+            if rid not in avoided and services.mapper.regions.region(rid).collapsibility is None:
+                self.bb.region = rid
+                self.feedback_message = f"region {rid} ahead"
+                return Status.SUCCESS
         return self.fail("nothing questionable ahead")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -56,12 +57,16 @@ def pursuit_command(
     return float(np.clip(speed, 0.0, max_speed)), yaw_rate
 
 
+@functools.lru_cache(maxsize=64)
 def disk_offsets(radius: float, resolution: float) -> np.ndarray:
-    """(K, 2) integer cell offsets of a disk of ``radius`` m on a grid of ``resolution`` m."""
+    """(K, 2) integer cell offsets of a disk of ``radius`` m on a grid of ``resolution`` m
+    (cached and read-only: footprint checks ask for the same disk every tick)."""
     n = int(math.ceil(radius / resolution))
     di, dj = np.mgrid[-n : n + 1, -n : n + 1]
     keep = (di * resolution) ** 2 + (dj * resolution) ** 2 <= radius * radius
-    return np.stack([di[keep], dj[keep]], axis=1)
+    offsets = np.stack([di[keep], dj[keep]], axis=1)
+    offsets.flags.writeable = False
+    return offsets
 
 
 def footprint_cells(geometry: GridGeometry, xy: np.ndarray, radius: float) -> np.ndarray:

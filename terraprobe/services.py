@@ -171,7 +171,7 @@ class MissionServices:
     def costmap(self) -> Costmap:
         """The mapper's costmap, with regions the robot must avoid made lethal (cached)."""
         if self._costmap is None:
-            cm = self.mapper.costmap(self.footprint_radius + PLANNING_MARGIN)
+            cm = self.timed(self.mapper.costmap, self.footprint_radius + PLANNING_MARGIN)
             blind = self.blind & ~self.mapper.observed
             if blind.any():
                 blind = ndimage.binary_dilation(blind, structure=self._disk())  # the footprint's reach
@@ -216,15 +216,17 @@ class MissionServices:
         cells = footprint_cells(self.mapper.map.geometry, state.pose.xy, radius or self.footprint_radius)
         self.stood_on[cells[:, 0], cells[:, 1]] = True
 
-    @staticmethod
-    def _isolated_gaps(seen: np.ndarray, i: np.ndarray, j: np.ndarray) -> bool:
+    def _seen(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        return self.mapper.observed[i, j] | self.stood_on[i, j]
+
+    def _isolated_gaps(self, i: np.ndarray, j: np.ndarray) -> bool:
         """Whether every unseen cell (i, j) is a single-cell gap: all four neighbours seen. A leaf
         that hides one 5 cm cell from the camera hides no hole a foot could drop into."""
-        nx, ny = seen.shape
+        nx, ny = self.stood_on.shape
         for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             a, b = i + di, j + dj
             inside = (a >= 0) & (a < nx) & (b >= 0) & (b < ny)
-            if not inside.all() or not seen[a, b].all():
+            if not inside.all() or not self._seen(a, b).all():
                 return False
         return True
 
@@ -239,9 +241,8 @@ class MissionServices:
         if len(cells) == 0:
             return "outside the map"
         i, j = cells[:, 0], cells[:, 1]
-        seen = self.mapper.observed | self.stood_on
-        observed = seen[i, j]
-        if not observed.all() and not self._isolated_gaps(seen, i[~observed], j[~observed]):
+        observed = self._seen(i, j)
+        if not observed.all() and not self._isolated_gaps(i[~observed], j[~observed]):
             return "unobserved ground"
         traversability = grid["traversability"][i, j]
         lethal_below = self.mission.terrain.lethal_below
@@ -253,7 +254,7 @@ class MissionServices:
         for rid in ids:
             if rid in avoided:
                 return f"avoided region {rid} ({self.avoid_regions[rid]})"
-            if not self.policy.allow_questionable and self.mapper.regions.info(rid).collapsibility is None:
+            if not self.policy.allow_questionable and self.mapper.regions.region(rid).collapsibility is None:
                 return f"questionable region {rid} not probed"
         return None
 
