@@ -35,8 +35,8 @@ Progress = Callable[[str], None] | None
 MIOU_CLASSES: tuple[str, ...] = ("plants", "water")
 
 #: Default working size (width, height) of the network, px, and the training crop.
-DEFAULT_SIZE: tuple[int, int] = (200, 150)
-DEFAULT_CROP: tuple[int, int] | None = (160, 120)
+DEFAULT_SIZE: tuple[int, int] = (160, 120)
+DEFAULT_CROP: tuple[int, int] | None = None
 
 
 def _say(progress: Progress, msg: str) -> None:
@@ -249,7 +249,7 @@ def _random_view(rng: np.random.Generator, mission: Any = None) -> tuple[list[fl
     return eye, target, light
 
 
-def render_frames(n_frames: int, seed: int, *, views_per_scene: int = 8, source: str = "rig",
+def render_frames(n_frames: int, seed: int, *, views_per_scene: int = 12, source: str = "rig",
                   progress: Progress = None) -> list[RGBDFrame]:
     """``n_frames`` labelled frames: random scenes (:func:`random_scene_mission`), each seen from
     ``views_per_scene`` random viewpoints and light directions through the rig's ``render_view``.
@@ -313,7 +313,7 @@ def frames_to_arrays(frames: Sequence[RGBDFrame], size: tuple[int, int] | None =
 
 
 def render_dataset(n_frames: int, seed: int, *, size: tuple[int, int] | None = None, source: str = "rig",
-                   views_per_scene: int = 8, progress: Progress = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   views_per_scene: int = 12, progress: Progress = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(images, depths, labels) of ``n_frames`` rendered frames; see :func:`render_frames`."""
     frames = render_frames(n_frames, seed, views_per_scene=views_per_scene, source=source, progress=progress)
     return frames_to_arrays(frames, size)
@@ -476,11 +476,11 @@ def frames_to_planes(frames: Sequence[RGBDFrame], inputs: Sequence[str], size: t
     return xs, ys
 
 
-def train(out_path: str | Path, n_frames: int = 600, epochs: int = 16, seed: int = 0, *,
+def train(out_path: str | Path, n_frames: int = 600, epochs: int = 24, seed: int = 0, *,
           size: tuple[int, int] = DEFAULT_SIZE, crop: tuple[int, int] | None = DEFAULT_CROP, source: str = "rig",
           batch_size: int = 16, lr: float = 4e-3,
           width: int = 16, inputs: Sequence[str] | None = None, val_frames: int = 48, max_steps: int | None = None,
-          views_per_scene: int = 8, frames: Sequence[RGBDFrame] | None = None,
+          views_per_scene: int = 12, frames: Sequence[RGBDFrame] | None = None,
           progress: Progress = None) -> dict[str, Any]:
     """Render ``n_frames`` training frames (seed ``seed``), train the FCN for ``epochs`` epochs
     and write the weights to ``out_path``; returns metrics.

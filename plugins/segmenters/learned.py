@@ -10,7 +10,7 @@ Weight file format (``torch.save`` of a plain dict, loaded with ``weights_only=T
     {"format": "terraprobe-segmenter", "version": 1, "arch": "tinyfcn-v1",
      "arch_kwargs": {"in_channels": 6, "n_classes": 3, "width": 16},
      "classes": ["none", "plants", "water"], "inputs": ["r", "g", "b", "depth", "height", "normal_z"],
-     "depth_scale": 6.0, "size": [200, 150], "state_dict": {...}, "meta": {...}}
+     "depth_scale": 6.0, "size": [160, 120], "state_dict": {...}, "meta": {...}}
 
 ``inputs`` names the input planes (:mod:`terraprobe.plugins.segmenters.features`): any of
 ``r, g, b, depth, height, normal_z``. ``size`` is the (width, height) the network works at: a frame is resized to it (the scale
@@ -101,7 +101,7 @@ DEFAULT_INPUTS: tuple[str, ...] = ("r", "g", "b", "depth", "height", "normal_z")
 
 
 def save_weights(path: str | os.PathLike, model: Any, *, classes=SEMANTIC_CLASSES, inputs=DEFAULT_INPUTS,
-                 depth_scale: float = 6.0, size: tuple[int, int] = (200, 150), meta: dict | None = None,
+                 depth_scale: float = 6.0, size: tuple[int, int] = (160, 120), meta: dict | None = None,
                  half: bool = True) -> Path:
     """Write ``model`` (a :class:`TinyFCN`) in the format :class:`LearnedSegmenter` loads.
 
