@@ -48,11 +48,9 @@ class FollowPath(MissionBehaviour):
     Params = FollowParams
     reads = ("path",)
 
-    def setup(self, **kwargs) -> None:
-        super().setup(**kwargs)
-        self.services.policy.allow_questionable = self.params.trust_vision
-
     def update(self) -> Status:
+        # the running follower sets the safety policy, so two followers in one tree may differ
+        self.services.policy.allow_questionable = self.params.trust_vision
         path = self.get("path")
         if path is None:
             self.services.rig.stop()

@@ -3,7 +3,7 @@
 ``default`` is the paper's pipeline: perceive, plan, and when a questionable region of unknown
 collapsibility lies ahead, approach it, pause, probe, estimate C, update the map and replan; else
 follow the path. ``vision-only`` is the same without probing (the paper's "without probing"):
-it trusts what the camera sees. ``probe-only-once`` and ``cautious`` are variations.
+it trusts what the camera sees. ``cautious`` never probes and never enters questionable ground.
 """
 
 from __future__ import annotations

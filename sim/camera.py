@@ -6,11 +6,11 @@ centre in pixel-index coordinates (``cx = (W - 1) / 2``), so pixel (u, v) (colum
 index) sees the ray ``((u - cx) / fx, (v - cy) / fy, 1)`` in the optical frame (z forward,
 x right, y down). The OpenGL projection matrix is built from exactly these numbers.
 
-Depth noise (the same model the terrain mapper uses for its variance; the mapper is written
-separately and does not import this): the D435 RMS depth error grows with the square of range,
-``sigma_z = z^2 * SUBPIXEL / (FX_848 * BASELINE)`` with subpixel accuracy 0.08 px, a 424 px
-focal length at the 848 px depth mode and a 50 mm stereo baseline (about 3.8 mm at 1 m, 15 mm at
-2 m). Depth outside ``[MIN_RANGE, MAX_RANGE]`` reads 0 ("no return", as the D435 reports it).
+Depth noise is the terrain mapper's own sensor model (its constants are imported from
+:mod:`terraprobe.terrain.projection`, so simulation and mapping agree): the D435 RMS depth error
+grows with the square of range, ``sigma_z = z^2 * SUBPIXEL / (FX_848 * BASELINE)`` with subpixel
+accuracy 0.08 px, a 447 px focal length at the 848 px depth mode (87 degree field of view) and a
+50 mm stereo baseline (about 3.6 mm at 1 m, 14 mm at 2 m). Depth outside ``[MIN_RANGE, MAX_RANGE]`` reads 0 ("no return", as the D435 reports it).
 """
 
 from __future__ import annotations
@@ -19,15 +19,16 @@ import math
 
 import numpy as np
 
-from terraprobe.types import CameraIntrinsics, RGBDFrame, SEMANTIC_CLASSES
+from terraprobe.terrain.projection import D435_BASELINE_M, D435_DEPTH_FOCAL_PX, D435_SUBPIXEL_PX
+from terraprobe.types import SEMANTIC_CLASSES, CameraIntrinsics, RGBDFrame
 
 HFOV_DEG = 69.0
 VFOV_DEG = 42.0
 MIN_RANGE = 0.2  # m
 MAX_RANGE = 6.0  # m
-SUBPIXEL = 0.08  # px, D435 subpixel disparity accuracy
-FX_848 = 424.0  # px, D435 depth focal length at 848 x 480
-BASELINE = 0.05  # m, D435 stereo baseline
+SUBPIXEL = D435_SUBPIXEL_PX  # px, D435 subpixel disparity accuracy
+FX_848 = D435_DEPTH_FOCAL_PX  # px, D435 depth focal length at 848 x 480
+BASELINE = D435_BASELINE_M  # m, D435 stereo baseline
 NEAR, FAR = 0.05, 12.0  # m, GL clip planes (outside the valid range)
 
 #: Rotation base <- optical for a camera looking along base +x (columns: optical x, y, z).

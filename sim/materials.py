@@ -12,7 +12,7 @@ arm presses ``PRESS_TRAVEL`` (0.03 m) past first contact, or until its force lim
 * ``hard``: rigid, the motor limit is reached, F ~ 1.1 f_hard, C = 0 (far or sideways targets
   get a lower limit that keeps the robot's far feet down, see ``terraprobe.sim.arm``);
 * ``soft``: F = k * 0.03 = 60 N with k = 2000 N/m, C ~ 0.4 (a foot at ~110 N sinks ~5 cm);
-* ``collapsible``: rigid 0.1 m crust tiles over a 0.6 m void; a tile gives way at 50 N (below
+* ``collapsible``: rigid 0.2 m crust tiles over a 0.6 m void; a tile gives way at 50 N (below
   both the probe's press and a foot's stance load of ~100-130 N), so the probe reads a rise, a
   collapse and then nothing: C ~ 1;
 * ``pit``: a hole with its floor at the patch ``depth`` (default 1.0 m): nothing within probe

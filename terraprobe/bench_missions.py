@@ -47,7 +47,7 @@ def run_missions(args) -> int:
         if not args.json:
             mark = "ok " if not unmet else "MISS"
             print(f"{mark} {report['mission']:<24} {report['outcome']:<8} falls {len(report['falls'])}  probes {len(report['probes'])}  "
-                  f"sim {report['sim_time_s']:6.1f} s  wall {report['wall_time_s']:6.1f} s", file=sys.stderr if args.json else sys.stdout)
+                  f"sim {report['sim_time_s']:6.1f} s  wall {report['wall_time_s']:6.1f} s")
             for line in unmet:
                 print(f"     - {line}")
     summary = {

@@ -196,7 +196,7 @@ class MissionRunner:
         fall = self.rig.fall()
         if fall is not None:
             self.falls.append({"t": round(fall.stamp, 2), "reason": fall.reason, "at": [round(v, 2) for v in fall.position]})
-            return self._end("fell", f"fell: {fall.reason}")
+            return self._end("fell", fall.reason)
         if self.services.abort_reason is not None:
             return self._end("aborted", self.services.abort_reason)
         if status == py_trees.common.Status.SUCCESS and self._goal_distance() <= self.mission.goal.tolerance:
@@ -251,7 +251,7 @@ class MissionRunner:
         services = self.services
         return {
             "mission": self.mission.name,
-            "outcome": self.outcome or "error",
+            "outcome": self.outcome or "aborted",
             "sim_time_s": round(float(self.rig.time), 3) if self.rig is not None else 0.0,
             "wall_time_s": round(time.perf_counter() - self._wall_start, 3),
             "ticks": self.ticks,
@@ -260,7 +260,7 @@ class MissionRunner:
             "falls": self.falls,
             "regions_entered": self.regions_entered,
             "final_pose": final,
-            "reason": self.reason,
+            "reason": self.reason or ("the run was stopped before it ended" if self.outcome is None else ""),
             "seed": self.mission.seed,
             "tree": self.mission.tree if isinstance(self.mission.tree, str) else "inline",
             "warnings": self.warnings,
@@ -369,9 +369,7 @@ def run_from_cli(args) -> int:
     out = Path(args.out) if args.out else Path("out") / loaded.mission.name
     runner = MissionRunner(loaded, registry, out_dir=out, record=args.record, progress=None if args.quiet else _progress_printer())
     try:
-        runner.setup()
-        for warning in runner.warnings:
-            print(f"warning: {warning}", file=sys.stderr)
+        runner.setup()  # its warnings (e.g. f_hard below the foot load) go to report.json; the rig logs its own
         runner.run()
     except KeyboardInterrupt:
         runner.outcome, runner.reason = "aborted", "interrupted by the user"

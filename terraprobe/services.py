@@ -250,10 +250,10 @@ class MissionServices:
             return "lethal ground"
         region = grid["region"][i, j]
         ids = {int(r) for r in np.unique(region) if r > 0}
-        avoided = {self.mapper.regions.resolve(r) for r in self.avoid_regions}
+        avoided = {self.mapper.regions.resolve(r): why for r, why in self.avoid_regions.items()}
         for rid in ids:
             if rid in avoided:
-                return f"avoided region {rid} ({self.avoid_regions[rid]})"
+                return f"avoided region {rid} ({avoided[rid]})"
             if not self.policy.allow_questionable and self.mapper.regions.region(rid).collapsibility is None:
                 return f"questionable region {rid} not probed"
         return None

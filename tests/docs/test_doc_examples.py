@@ -17,6 +17,7 @@ for commands also the line: ``cli.md:12:$ terraprobe tree ...``.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import shutil
@@ -33,10 +34,12 @@ _VENV_PYTHON = ROOT / ".venv" / "bin" / "python"
 PYTHON = str(_VENV_PYTHON) if _VENV_PYTHON.exists() else sys.executable
 BIN = str(Path(PYTHON).parent)
 
-PYTHON_TIMEOUT_S = 120  # each runnable block is meant to finish in < 20 s; this is the hard stop
-COMMAND_TIMEOUT_S = 120
+PYTHON_TIMEOUT_S = 60  # each runnable block is meant to finish in < 20 s; this is the hard stop
+COMMAND_TIMEOUT_S = 60
 SKIP_MARKER = "# not run"
 RUN_COMMANDS = ("terraprobe validate", "terraprobe tree", "terraprobe plugins")
+#: A block that mentions one of these drives the pybullet rig: marked ``sim``, skipped without pybullet.
+SIM_WORDS = ("terraprobe.sim", "MissionRunner", "render_frames", "segmenter_training import train")
 
 _FENCE = re.compile(r"^(?P<fence>`{3,})(?P<info>[^\n`]*)\n(?P<body>.*?)^(?P=fence)[ \t]*$", re.S | re.M)
 
@@ -60,6 +63,10 @@ def _collect():
             if lang == "python":
                 first = body.lstrip("\n").splitlines()[0].strip() if body.strip() else ""
                 marks = [pytest.mark.skip(reason=f"{block_id} is marked '{SKIP_MARKER}'")] if first.startswith(SKIP_MARKER) else []
+                if any(word in body for word in SIM_WORDS):
+                    marks.append(pytest.mark.sim)  # the project's marker for real pybullet physics
+                    if importlib.util.find_spec("pybullet") is None:
+                        marks.append(pytest.mark.skip(reason=f"{block_id} needs pybullet (pip install 'terraprobe[sim]')"))
                 python.append(pytest.param(path, n, body, id=block_id, marks=marks))
             elif lang in ("console", "bash", "shell", "sh"):
                 for line in body.splitlines():
@@ -100,9 +107,10 @@ def test_python_block_runs(doc: Path, number: int, code: str, tmp_path: Path):
     try:
         result = subprocess.run([PYTHON, str(script)], cwd=work, env=_env(), capture_output=True, text=True,
                                 timeout=PYTHON_TIMEOUT_S)
-    except subprocess.TimeoutExpired as exc:
+    except subprocess.TimeoutExpired as exc:  # run() has killed the child
+        out = exc.stdout.decode(errors="replace") if isinstance(exc.stdout, bytes) else (exc.stdout or "")
         pytest.fail(f"{doc.name} block {number} ran longer than {PYTHON_TIMEOUT_S} s "
-                    f"(mark it '{SKIP_MARKER}' or make it shorter)\n{exc.stdout or ''}")
+                    f"(mark it '{SKIP_MARKER}' or make it shorter)\n--- stdout ---\n{out[-4000:]}")
     assert result.returncode == 0, _report(f"{doc.name} block {number}", result)
 
 
