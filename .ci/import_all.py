@@ -8,13 +8,21 @@ import tomllib
 root = pathlib.Path(sys.argv[1])
 config = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
 mapping = config["package-dir"]
+packages = set(config["packages"])
 names = []
-for package, folder in mapping.items():
-    for path in sorted((root / folder).glob("*.py")):
+for package in sorted(packages):
+    # a package's folder: its own mapping, else its parent's folder plus its last name
+    parts = package.split(".")
+    for n in range(len(parts), 0, -1):
+        if ".".join(parts[:n]) in mapping:
+            folder = root / mapping[".".join(parts[:n])] / "/".join(parts[n:])
+            break
+    if not (folder / "__init__.py").exists():
+        sys.exit(f"package {package} has no {folder / '__init__.py'}")
+    for path in sorted(folder.glob("*.py")):
         names.append(package if path.stem == "__init__" else f"{package}.{path.stem}")
-    for sub in sorted(p for p in (root / folder).iterdir() if p.is_dir() and (p / "__init__.py").exists()):
-        dotted = f"{package}.{sub.name}"
-        if dotted not in mapping:
+    for sub in sorted(p for p in folder.iterdir() if p.is_dir() and (p / "__init__.py").exists()):
+        if f"{package}.{sub.name}" not in packages:
             sys.exit(f"package folder {sub} is not in pyproject's package list")
 failed = []
 for name in names:
