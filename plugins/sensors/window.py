@@ -3,13 +3,9 @@ F_ext), plus the per-sample validity rules every backend shares."""
 
 from __future__ import annotations
 
-import math
-from collections.abc import Sequence
-
 import numpy as np
 
 from terraprobe.forces import sliding_window_mean  # noqa: F401 - re-exported: one implementation
-from terraprobe.types import ForceSample
 
 #: The paper's sensor measures up to 450 N (section 5.2.2); readings at or above it are saturated.
 MAX_FORCE_N = 450.0

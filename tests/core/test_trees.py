@@ -1,7 +1,6 @@
 """The inline tree syntax builds the py_trees it describes; the timeout uses the mission clock."""
 
 import py_trees
-import pytest
 from pydantic import BaseModel, ConfigDict
 
 from terraprobe.decorators import MissionTimeout
@@ -69,7 +68,6 @@ def test_validate_reports_bad_nodes_with_paths():
 
 def test_mission_timeout_uses_the_mission_clock_not_wall_time():
     now = [0.0]
-    reg = registry()
     child = Fixed("running", CountParams(result="running"), None)
     timeout = MissionTimeout("t", child, duration=2.0, clock=lambda: now[0])
     timeout.tick_once()
