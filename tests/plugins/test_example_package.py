@@ -32,12 +32,17 @@ def _run(*args, env=None):
     return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=300, env=env)
 
 
-def test_pip_install_registers_three_components():
+@pytest.fixture(scope="module")
+def env():
+    """The example package installed into this environment; an environment with autoload on."""
     install = _run("-m", "pip", "install", "--no-deps", "--no-build-isolation", "--no-input", "-q", "-e", str(EXAMPLE))
     if install.returncode != 0 and ("No matching distribution" in install.stderr or "network" in install.stderr.lower()):
         pytest.skip(f"pip could not install offline: {install.stderr[-300:]}")
     assert install.returncode == 0, install.stderr
-    env = {k: v for k, v in os.environ.items() if k != "TERRAPROBE_DISABLE_PLUGIN_AUTOLOAD"}
+    return {k: v for k, v in os.environ.items() if k != "TERRAPROBE_DISABLE_PLUGIN_AUTOLOAD"}
+
+
+def test_pip_install_registers_three_components(env):
     out = _run("-c", PROBE, env=env)
     assert out.returncode == 0, out.stderr
     listed = {(k, n): d for k, n, d in json.loads(out.stdout.strip().splitlines()[-1])}
@@ -56,3 +61,27 @@ def test_pip_install_registers_three_components():
     # and the example's own tests pass against the installed package
     own = _run("-m", "pytest", "-q", "-p", "no:cacheprovider", str(EXAMPLE / "tests"))
     assert own.returncode == 0, own.stdout[-2000:] + own.stderr[-2000:]
+
+    # `terraprobe plugins` lists them, and a mission that uses one runs with it
+    cli = str(Path(sys.executable).with_name("terraprobe"))
+    listing = subprocess.run([cli, "plugins"], capture_output=True, text=True, timeout=120, env=env)
+    assert listing.returncode == 0 and "terraprobe-example" in listing.stdout
+    rows = {tuple(line.split()[:3]) for line in listing.stdout.splitlines()}
+    assert ("force_sensor", "constant", "terraprobe-example") in rows
+
+
+@pytest.mark.sim
+def test_a_mission_runs_with_the_example_force_sensor(env, tmp_path):
+    """The puddle mission with the example's `constant` sensor (100 N): the probe reads 100 N,
+    C = 0, and the robot crosses the water to the goal."""
+    cli = str(Path(sys.executable).with_name("terraprobe"))
+    run = subprocess.run(
+        [cli, "run", "shallow-water-shortcut", "--out", str(tmp_path), "--quiet",
+         "--set", "plugins.force_sensor={use: constant, with: {force_n: 100.0}}"],
+        capture_output=True, text=True, timeout=600, env=env,
+    )
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert report["outcome"] == "reached"
+    assert report["probes"] and report["probes"][0]["force_n"] == 100.0
+    assert report["probes"][0]["collapsibility"] == 0.0
