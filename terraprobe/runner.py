@@ -184,9 +184,8 @@ class MissionRunner:
         # or the trunk leaning over planted feet to probe, is no step
         moved = math.hypot(x - px, y - py) > 0.02 and self.rig.arm_status().phase == ArmPhase.STOWED
         problem = self.services.footprint_problem(state.pose.xy) if moved else None
-        if problem is not None:
-            if not (self.services.policy.allow_questionable and problem.startswith("questionable")):
-                self.safety_violations.append({"t": round(self.rig.time, 2), "at": [round(x, 2), round(y, 2)], "problem": problem})
+        if problem is not None:  # the policy (trusting vision or not) is applied by footprint_problem
+            self.safety_violations.append({"t": round(self.rig.time, 2), "at": [round(x, 2), round(y, 2)], "problem": problem})
         self.services.mark_stood_on()
 
     def _goal_distance(self) -> float:
