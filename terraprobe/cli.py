@@ -18,12 +18,8 @@ from terraprobe.errors import MissionError
 EXIT_OK, EXIT_MISSION, EXIT_INVALID = 0, 1, 2
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with exit status 2 and the usage line on errors (as argparse does), no traceback."""
-
-
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
+    parser = argparse.ArgumentParser(
         prog="terraprobe",
         description="Safe legged-robot navigation with terrain probing (Haddeler et al. 2022).",
     )

@@ -233,10 +233,3 @@ def build_tree(node: Any, registry: "Registry", context: "PluginContext", _stack
 def _build_named(name: str, registry: "Registry", context: "PluginContext", stack: tuple[str, ...]) -> py_trees.behaviour.Behaviour:
     spec = registry.get("tree", name).factory({}, context)
     return build_tree(spec, registry, context, stack + (name,), False)
-
-
-def tree_spec(node: Any, registry: "Registry") -> Any:
-    """The node with a top-level registered tree name replaced by that tree's spec."""
-    if isinstance(node, str) and node in registry.components["tree"]:
-        return registry.get("tree", node).factory({}, None)
-    return node

@@ -48,7 +48,7 @@ class LearnedParams(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
     #: A weights file of your own (absolute, or relative to the working directory, or to the
-    #: mission file's folder when the runner passes it in ``context.extras["mission_dir"]``);
+    #: mission file's folder, ``context.base_dir``);
     #: ``null`` uses the shipped weights.
     weights: Annotated[str, Field(min_length=1, max_length=4096)] | None = None
     #: (width, height) the network runs at; ``null`` takes the size stored in the weights file.
@@ -62,8 +62,7 @@ def _resolve(path: str, context: Any) -> Path:
     p = Path(os.path.expanduser(path))
     if p.is_absolute() or p.exists():
         return p
-    extras = getattr(context, "extras", None) or {}
-    base = extras.get("mission_dir")
+    base = getattr(context, "base_dir", None)
     if base is not None and (Path(base) / p).exists():
         return Path(base) / p
     return p

@@ -81,12 +81,12 @@ def test_incompatible_files_error_clearly(tmp_path):
         LearnedSegmenter({"weights": str(broken)})
 
 
-def test_relative_weights_resolved_against_mission_dir(tmp_path):
+def test_relative_weights_resolved_against_the_mission_folder(tmp_path):
     from terraprobe.plugins.segmenters._net import TinyFCN
     from terraprobe.plugins_api import PluginContext
 
     save_weights(tmp_path / "rel.pt", TinyFCN(in_channels=6, width=8).eval())
-    ctx = PluginContext(mission=None, extras={"mission_dir": str(tmp_path)})
+    ctx = PluginContext(mission=None, base_dir=str(tmp_path))
     assert LearnedSegmenter({"weights": "rel.pt"}, ctx).weights_path == tmp_path / "rel.pt"
 
 
