@@ -9,7 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from terraprobe.errors import NoPathError, NoProbePointError, StartBlockedError
 from terraprobe.navigation import nearest_index
 from terraprobe.plugins_api import ProbeTarget
-from terraprobe.services import PluginCallError
+from terraprobe.services import PluginCallError, finite_or_raise
 from terraprobe.types import Path
 
 
@@ -75,6 +75,8 @@ class PlanPath(MissionBehaviour):
             return self.plugin_failed(exc)
         if not isinstance(path, Path) or len(path.points) == 0:
             return self.plugin_failed(PluginCallError(f"{label} returned {type(path).__name__}, expected a non-empty Path"))
+        if not np.all(np.isfinite(path.points)):
+            return self.plugin_failed(PluginCallError(f"{label} returned a path with non-finite points"))
         services.no_path_reason = None
         path = self._keep_previous(path, costmap, start)
         self.bb.path = path
@@ -123,6 +125,11 @@ class SelectProbePoint(MissionBehaviour):
             return self.plugin_failed(exc)
         if not isinstance(target, ProbeTarget):
             return self.plugin_failed(PluginCallError(f"{label} returned {type(target).__name__}, expected a ProbeTarget"))
+        try:
+            for value in (*target.point, *target.stand):
+                finite_or_raise(label, value)
+        except PluginCallError as exc:
+            return self.plugin_failed(exc)
         self.bb.target = target
         services.event(f"probe target for region {rid}: point {target.point[0]:.2f}, {target.point[1]:.2f}")
         self.feedback_message = f"point ({target.point[0]:.2f}, {target.point[1]:.2f})"

@@ -30,8 +30,6 @@ from terraprobe.errors import PluginError
 from terraprobe.services import MissionServices
 from terraprobe.trees import build_tree
 
-OUTCOMES = ("reached", "fell", "no_path", "timeout", "aborted", "error")
-
 #: Consecutive ticks without a path, robot standing, before the mission ends ``no_path``.
 NO_PATH_TICKS = 3
 

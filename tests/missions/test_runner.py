@@ -146,3 +146,49 @@ def test_cli_run_with_an_invalid_mission_exits_2_and_still_writes_a_report(tmp_p
     report = json.loads((out / "report.json").read_text())
     assert report["outcome"] == "error" and report["problems"]
     assert (out / "map.png").exists()
+
+
+class NanPlanner:
+    """A path planner that answers with NaN points."""
+
+    def __init__(self, params, context):
+        pass
+
+    def plan(self, costmap, start, goal):
+        from terraprobe.types import Path
+
+        return Path(np.array([[float("nan"), 0.0], [1.0, 0.0]]), 1.0)
+
+
+def test_a_plugin_that_returns_nan_aborts_the_mission_and_is_named(tmp_path):
+    registry = load_registry(autoload=False)
+    registry.components["path_planner"]["nan"] = Component("path_planner", "nan", NanPlanner, "nan-plugin", "nan-dist")
+    runner = _runner(tmp_path, "plugins.path_planner.use=nan", registry=registry)
+    runner.run()
+    report = runner.finish()
+    assert report["outcome"] == "aborted"
+    assert "path planner 'nan'" in report["reason"] and "non-finite" in report["reason"]
+    assert report["ticks"] == 1 and report["distance_m"] == 0.0
+
+
+class HangingSegmenter:
+    """A segmenter that never answers in time."""
+
+    def __init__(self, params, context):
+        pass
+
+    def segment(self, frame):
+        import time
+
+        time.sleep(3.0)
+
+
+def test_a_plugin_that_hangs_aborts_the_mission_and_is_named(tmp_path):
+    registry = load_registry(autoload=False)
+    registry.components["segmenter"]["stuck"] = Component("segmenter", "stuck", HangingSegmenter, "stuck-plugin", "stuck-dist")
+    runner = _runner(tmp_path, "plugins.segmenter.use=stuck", registry=registry)
+    runner.services.call_timeout_s = 0.5  # the default is 30 s of wall time
+    runner.tick()
+    report = runner.finish()
+    assert report["outcome"] == "aborted"
+    assert "segmenter 'stuck' hung" in report["reason"]
