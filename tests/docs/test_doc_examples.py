@@ -99,7 +99,9 @@ def test_docs_have_examples():
 
 
 @pytest.mark.parametrize(("doc", "number", "code"), PYTHON_BLOCKS)
-def test_python_block_runs(doc: Path, number: int, code: str, tmp_path: Path):
+def test_python_block_runs(doc: Path, number: int, code: str, tmp_path: Path, request):
+    if "terraprobe_example" in code:
+        request.getfixturevalue("example_installed")
     script = tmp_path / f"{doc.stem}_block{number}.py"
     script.write_text(code, encoding="utf-8")
     work = tmp_path / "cwd"
@@ -119,7 +121,9 @@ LINKED = ("missions", "examples")
 
 
 @pytest.mark.parametrize(("doc", "number", "command"), COMMANDS)
-def test_command_exits_zero(doc: Path, number: int, command: str, tmp_path: Path):
+def test_command_exits_zero(doc: Path, number: int, command: str, tmp_path: Path, request):
+    if "example" in command:
+        request.getfixturevalue("example_installed")
     bash = shutil.which("bash")
     if bash is None:
         pytest.skip("bash is not available")

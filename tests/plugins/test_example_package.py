@@ -33,12 +33,8 @@ def _run(*args, env=None):
 
 
 @pytest.fixture(scope="module")
-def env():
-    """The example package installed into this environment; an environment with autoload on."""
-    install = _run("-m", "pip", "install", "--no-deps", "--no-build-isolation", "--no-input", "-q", "-e", str(EXAMPLE))
-    if install.returncode != 0 and ("No matching distribution" in install.stderr or "network" in install.stderr.lower()):
-        pytest.skip(f"pip could not install offline: {install.stderr[-300:]}")
-    assert install.returncode == 0, install.stderr
+def env(example_installed):
+    """An environment with plugin autoload on, the example package installed."""
     return {k: v for k, v in os.environ.items() if k != "TERRAPROBE_DISABLE_PLUGIN_AUTOLOAD"}
 
 
