@@ -192,3 +192,13 @@ def test_a_plugin_that_hangs_aborts_the_mission_and_is_named(tmp_path):
     report = runner.finish()
     assert report["outcome"] == "aborted"
     assert "segmenter 'stuck' hung" in report["reason"]
+
+
+def test_bench_missions_tabulates_against_expectations(tmp_path, capsys):
+    assert main(["bench", "missions", "soft-but-walkable", "--out", str(tmp_path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    (row,) = summary["missions"]
+    assert row["mission"] == "soft-but-walkable" and row["outcome"] == "reached"
+    assert row["as_expected"] and row["unmet"] == [] and row["probes"] == 1 and row["falls"] == 0
+    assert summary["success_rate"] == 1.0
+    assert (tmp_path / "soft-but-walkable" / "report.json").exists()
