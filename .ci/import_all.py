@@ -3,9 +3,11 @@
 import importlib
 import pathlib
 import sys
+import sysconfig
 import tomllib
 
 root = pathlib.Path(sys.argv[1])
+site = pathlib.Path(sysconfig.get_paths()["purelib"]).resolve()  # where the wheel installed
 config = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
 mapping = config["package-dir"]
 packages = set(config["packages"])
@@ -31,8 +33,9 @@ for name in names:
     except Exception as exc:  # report every failure, not just the first
         failed.append(f"{name}: {type(exc).__name__}: {exc}")
         continue
-    if str(root) in str(getattr(module, "__file__", "")):
-        failed.append(f"{name}: imported from the source tree, not the wheel")
+    where = pathlib.Path(getattr(module, "__file__", "") or "").resolve()
+    if site not in where.parents:
+        failed.append(f"{name}: imported from {where}, not from the wheel in {site}")
 if failed:
     sys.exit("wheel import check failed:\n" + "\n".join(failed))
 print(f"wheel import check: {len(names)} modules imported from the wheel")
