@@ -43,16 +43,22 @@ def _run(args: list[str], timeout_s: float) -> subprocess.CompletedProcess:
         raise RecordingError(f"could not run `rerun {' '.join(args)}`: {exc}") from exc
 
 
-def verify(rrd_path: str | FsPath, *, timeout_s: float = 120.0) -> None:
-    """Run ``rerun rrd verify`` on ``rrd_path``; raise :class:`RecordingError` with its output
-    when it fails (a missing footer, e.g. an unclosed recorder, fails too)."""
+def _rrd(verb: str, rrd_path: str | FsPath, timeout_s: float) -> subprocess.CompletedProcess:
+    """``rerun rrd VERB FILE``; :class:`RecordingError` with rerun's output when it fails."""
     path = FsPath(rrd_path)
     if not path.is_file():
         raise RecordingError(f"{path}: no such file")
-    res = _run(["rrd", "verify", str(path)], timeout_s)
+    res = _run(["rrd", verb, str(path)], timeout_s)
     if res.returncode != 0:
-        raise RecordingError(f"`rerun rrd verify {path}` failed (exit {res.returncode}):\n"
+        raise RecordingError(f"`rerun rrd {verb} {path}` failed (exit {res.returncode}):\n"
                              f"{res.stdout}{res.stderr}".rstrip())
+    return res
+
+
+def verify(rrd_path: str | FsPath, *, timeout_s: float = 120.0) -> None:
+    """Run ``rerun rrd verify`` on ``rrd_path``; raise :class:`RecordingError` with its output
+    when it fails (a missing footer, e.g. an unclosed recorder, fails too)."""
+    _rrd("verify", rrd_path, timeout_s)
 
 
 def entity_paths(rrd_path: str | FsPath, *, include_internal: bool = False,
@@ -62,13 +68,7 @@ def entity_paths(rrd_path: str | FsPath, *, include_internal: bool = False,
     (``__properties`` ...) unless ``include_internal``. Only entities with data appear (a parent
     such as ``map/semantic`` does not). Raises :class:`RecordingError` when the file can't be read.
     """
-    path = FsPath(rrd_path)
-    if not path.is_file():
-        raise RecordingError(f"{path}: no such file")
-    res = _run(["rrd", "print", str(path)], timeout_s)
-    if res.returncode != 0:
-        raise RecordingError(f"`rerun rrd print {path}` failed (exit {res.returncode}):\n"
-                             f"{res.stdout}{res.stderr}".rstrip())
+    res = _rrd("print", rrd_path, timeout_s)
     out: set[str] = set()
     kind = "Recording"
     in_store_info = False

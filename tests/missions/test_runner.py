@@ -99,10 +99,15 @@ class RaisingSegmenter:
         return Segmentation(np.zeros(frame.depth.shape, np.uint8))
 
 
-def test_a_plugin_that_raises_aborts_the_mission_safely_and_is_named(tmp_path):
+def _runner_with_plugin(tmp_path, kind: str, name: str, factory):
+    """The paper mission with one plugin of ``kind`` replaced by ``factory`` registered as ``name``."""
     registry = load_registry(autoload=False)
-    registry.components["segmenter"]["flaky"] = Component("segmenter", "flaky", RaisingSegmenter, "flaky-plugin", "flaky-dist")
-    runner = _runner(tmp_path, "plugins.segmenter.use=flaky", registry=registry)
+    registry.components[kind][name] = Component(kind, name, factory, f"{name}-plugin", f"{name}-dist")
+    return _runner(tmp_path, f"plugins.{kind}.use={name}", registry=registry)
+
+
+def test_a_plugin_that_raises_aborts_the_mission_safely_and_is_named(tmp_path):
+    runner = _runner_with_plugin(tmp_path, "segmenter", "flaky", RaisingSegmenter)
     runner.run()
     report = runner.finish()
     assert report["outcome"] == "aborted"
@@ -161,9 +166,7 @@ class NanPlanner:
 
 
 def test_a_plugin_that_returns_nan_aborts_the_mission_and_is_named(tmp_path):
-    registry = load_registry(autoload=False)
-    registry.components["path_planner"]["nan"] = Component("path_planner", "nan", NanPlanner, "nan-plugin", "nan-dist")
-    runner = _runner(tmp_path, "plugins.path_planner.use=nan", registry=registry)
+    runner = _runner_with_plugin(tmp_path, "path_planner", "nan", NanPlanner)
     runner.run()
     report = runner.finish()
     assert report["outcome"] == "aborted"
@@ -184,9 +187,7 @@ class HangingSegmenter:
 
 
 def test_a_plugin_that_hangs_aborts_the_mission_and_is_named(tmp_path):
-    registry = load_registry(autoload=False)
-    registry.components["segmenter"]["stuck"] = Component("segmenter", "stuck", HangingSegmenter, "stuck-plugin", "stuck-dist")
-    runner = _runner(tmp_path, "plugins.segmenter.use=stuck", registry=registry)
+    runner = _runner_with_plugin(tmp_path, "segmenter", "stuck", HangingSegmenter)
     runner.services.call_timeout_s = 0.5  # the default is 30 s of wall time
     runner.tick()
     report = runner.finish()
