@@ -7,7 +7,7 @@ from typing import Any, ClassVar
 import py_trees
 from pydantic import BaseModel, ConfigDict
 
-from terraprobe.plugins_api import PluginContext
+from terraprobe.plugins_api import PluginContext, as_params
 from terraprobe.services import MissionServices, PluginCallError
 
 Status = py_trees.common.Status
@@ -36,7 +36,7 @@ class MissionBehaviour(py_trees.behaviour.Behaviour):
 
     def __init__(self, name: str, params: BaseModel | dict | None, context: PluginContext):
         super().__init__(name=name)
-        self.params: Any = params if isinstance(params, BaseModel) else self.Params.model_validate(params or {})
+        self.params: Any = as_params(self.Params, params)
         self.context = context
         self.bb = self.attach_blackboard_client(name=name, namespace=NAMESPACE)
         for key in self.reads:

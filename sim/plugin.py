@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from terraprobe.plugins_api import as_params
 from terraprobe.hookspecs import hookimpl
 
 
@@ -31,10 +32,7 @@ class PybulletRigFactory:
     def __new__(cls, params=None, context=None):
         from terraprobe.sim.rig import PybulletRig
 
-        if params is None:
-            params = cls.Params()
-        elif isinstance(params, dict):
-            params = cls.Params.model_validate(params)
+        params = as_params(cls.Params, params)
         mission = context.mission
         seed = getattr(context, "seed", None)
         if seed is None:

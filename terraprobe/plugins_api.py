@@ -8,10 +8,11 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
+from pydantic import BaseModel
 
 from terraprobe.types import ForceSample, Path, RGBDFrame, Segmentation
 
@@ -19,6 +20,17 @@ if TYPE_CHECKING:
     from terraprobe.rig import Rig
     from terraprobe.schema import Mission
     from terraprobe.terrain import Costmap
+
+
+P = TypeVar("P", bound=BaseModel)
+
+
+def as_params(model: type[P], params: P | Mapping[str, Any] | None) -> P:
+    """``params`` as an instance of ``model``: a factory may be handed the validated model (the
+    runner does so), a plain mapping (direct use from Python) or nothing (all defaults)."""
+    if isinstance(params, model):
+        return params
+    return model.model_validate(dict(params or {}))
 
 
 @dataclass

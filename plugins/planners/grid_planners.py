@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from terraprobe.errors import GoalBlockedError, NoPathError, StartBlockedError
 from terraprobe.plugins.planners import grid_graph as gg
 from terraprobe.plugins.planners.simplify import simplify_path
-from terraprobe.plugins_api import PathPlanner, PluginContext
+from terraprobe.plugins_api import PathPlanner, PluginContext, as_params
 from terraprobe.terrain.costmap import Costmap
 from terraprobe.types import Path
 
@@ -58,11 +58,7 @@ class GridPlanner(PathPlanner):
     coarse_min_cells: ClassVar[int] = 40_000
 
     def __init__(self, params: GridPlannerParams | dict | None = None, context: PluginContext | None = None):
-        if params is None:
-            params = GridPlannerParams()
-        elif isinstance(params, dict):
-            params = GridPlannerParams(**params)
-        self.params = params
+        self.params = as_params(GridPlannerParams, params)
         self._cache: dict | None = None
         self._buffers: tuple[np.ndarray, np.ndarray] | None = None  # reused weight buffers
 

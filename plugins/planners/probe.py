@@ -30,7 +30,7 @@ from scipy import ndimage
 
 from terraprobe.errors import NoProbePointError
 from terraprobe.plugins.planners import grid_graph as gg
-from terraprobe.plugins_api import PluginContext, ProbePlanner, ProbeTarget
+from terraprobe.plugins_api import PluginContext, ProbePlanner, ProbeTarget, as_params
 from terraprobe.terrain.costmap import Costmap
 
 
@@ -127,11 +127,7 @@ class NearestProbePlanner(ProbePlanner):
     Params: ClassVar[type[BaseModel]] = NearestParams
 
     def __init__(self, params: NearestParams | dict | None = None, context: PluginContext | None = None):
-        if params is None:
-            params = NearestParams()
-        elif isinstance(params, dict):
-            params = NearestParams(**params)
-        self.params = params
+        self.params = as_params(NearestParams, params)
 
     def plan(self, region_cells, robot, reach, costmap: Costmap) -> ProbeTarget:
         p = self.params

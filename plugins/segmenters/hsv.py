@@ -30,7 +30,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from terraprobe.plugins.segmenters.common import HeightMap, SegmenterError, check_frame
-from terraprobe.plugins_api import Segmenter
+from terraprobe.plugins_api import Segmenter, as_params
 from terraprobe.types import SEMANTIC_CLASSES, RGBDFrame, Segmentation
 
 Hue = Annotated[float, Field(ge=0, le=360)]
@@ -98,7 +98,7 @@ class HsvSegmenter(Segmenter):
                 self.name, "construction", "needs OpenCV: pip install 'terraprobe[vision]' (opencv-python-headless)"
             ) from exc
         self._cv2 = cv2
-        self.params = params if isinstance(params, HsvParams) else HsvParams(**(params or {}))
+        self.params = as_params(HsvParams, params)
         self.classes = SEMANTIC_CLASSES
         p = self.params
         self._open = cv2.getStructuringElement(cv2.MORPH_RECT, (p.open_kernel,) * 2) if p.open_kernel > 1 else None

@@ -29,7 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.plugins.segmenters.common import SegmenterError, check_frame
 from terraprobe.plugins.segmenters.features import KNOWN_INPUTS, input_planes
-from terraprobe.plugins_api import Segmenter
+from terraprobe.plugins_api import Segmenter, as_params
 from terraprobe.types import SEMANTIC_CLASSES, RGBDFrame, Segmentation
 
 FORMAT = "terraprobe-segmenter"
@@ -141,7 +141,7 @@ class LearnedSegmenter(Segmenter):
         from terraprobe.plugins.segmenters import _net
 
         self._torch = torch
-        self.params = params if isinstance(params, LearnedParams) else LearnedParams(**(params or {}))
+        self.params = as_params(LearnedParams, params)
         p = self.params
         if p.threads is not None:
             torch.set_num_threads(p.threads)

@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict
 
 from terraprobe.plugins.segmenters.common import SegmenterError, check_frame, remap_classes
-from terraprobe.plugins_api import Segmenter
+from terraprobe.plugins_api import Segmenter, as_params
 from terraprobe.types import SEMANTIC_CLASSES, RGBDFrame, Segmentation
 
 
@@ -27,7 +27,7 @@ class OracleSegmenter(Segmenter):
         model_config = ConfigDict(extra="forbid", strict=True)
 
     def __init__(self, params: "OracleSegmenter.Params | dict | None" = None, context: Any = None):
-        self.params = params if isinstance(params, self.Params) else self.Params(**(params or {}))
+        self.params = as_params(self.Params, params)
         self.classes = SEMANTIC_CLASSES
 
     def segment(self, frame: RGBDFrame) -> Segmentation:

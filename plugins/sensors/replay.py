@@ -22,7 +22,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from terraprobe.plugins.sensors.window import MAX_FORCE_N, validity_flags
-from terraprobe.plugins_api import ForceSensor, PluginContext
+from terraprobe.plugins_api import ForceSensor, PluginContext, as_params
 from terraprobe.types import ForceSample
 
 _TRUE = {"1", "true", "yes", "t", "y"}
@@ -134,9 +134,7 @@ class ReplayForceSensor(ForceSensor):
     Params: ClassVar[type[BaseModel]] = ReplayParams
 
     def __init__(self, params: ReplayParams | dict, context: PluginContext | None = None):
-        if isinstance(params, dict):
-            params = ReplayParams(**params)
-        self.params = params
+        self.params = params = as_params(ReplayParams, params)
         stamp, force, valid = load_force_log(params.path)
         self._rel = stamp - stamp[0]
         self._force = force

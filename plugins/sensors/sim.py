@@ -17,7 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.errors import PluginError
 from terraprobe.plugins.sensors.window import MAX_FORCE_N, validity_flags
-from terraprobe.plugins_api import ForceSensor, PluginContext
+from terraprobe.plugins_api import ForceSensor, PluginContext, as_params
 from terraprobe.types import ForceSample
 
 
@@ -47,11 +47,7 @@ class SimForceSensor(ForceSensor):
     Params: ClassVar[type[BaseModel]] = SimParams
 
     def __init__(self, params: SimParams | dict | None = None, context: PluginContext | None = None):
-        if params is None:
-            params = SimParams()
-        elif isinstance(params, dict):
-            params = SimParams(**params)
-        self.params = params
+        self.params = as_params(SimParams, params)
         self.context = context
         self._rng = context.rng if context is not None else np.random.default_rng(0)
         self._t0: float | None = None
