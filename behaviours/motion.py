@@ -30,14 +30,16 @@ def _drive_along(behaviour: MissionBehaviour, points: np.ndarray, params: Follow
     speed = services.mission.robot.speed
     forward, yaw_rate = pursuit_command(state.pose, points, speed, params.lookahead)
     if forward > 0:
-        for point in points_ahead(points, state.pose.xy, params.check_distance, services.mapper.map.geometry.resolution * 2):
-            problem = services.footprint_problem(point)
-            if problem is not None:
-                if problem == "unobserved ground":
-                    services.note_unseen(point)
-                # rotating on the spot keeps the feet where they are: look before stepping
-                services.rig.set_velocity(0.0, yaw_rate)
-                return Status.FAILURE, f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})"
+        ahead = points_ahead(points, state.pose.xy, params.check_distance, services.mapper.map.geometry.resolution * 2)
+        found = services.path_problem(ahead)
+        if found is not None:
+            k, problem = found
+            point = ahead[k]
+            if problem == "unobserved ground":
+                services.note_unseen(point)
+            # rotating on the spot keeps the feet where they are: look before stepping
+            services.rig.set_velocity(0.0, yaw_rate)
+            return Status.FAILURE, f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})"
     services.rig.set_velocity(forward, yaw_rate)
     return Status.RUNNING, f"v={forward:.2f} m/s w={yaw_rate:.2f} rad/s"
 

@@ -7,7 +7,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import MissionBehaviour, Status
 from terraprobe.navigation import disk_offsets, points_ahead
-from terraprobe.services import PluginCallError
+from terraprobe.services import UNPROBED, PluginCallError
 from terraprobe.types import Segmentation
 
 
@@ -58,21 +58,26 @@ class DetectQuestionable(MissionBehaviour):
         path = self.get("path")
         if path is None:
             return self.fail("no path")
-        ahead = points_ahead(path.points, services.rig.state().pose.xy, self.params.lookahead, services.mapper.map.geometry.resolution)
         geom = services.mapper.map.geometry
+        ahead = points_ahead(path.points, services.rig.state().pose.xy, self.params.lookahead, geom.resolution)
+        if len(ahead) == 0:
+            return self.fail("nothing questionable ahead")
         offsets = disk_offsets(self.params.margin + services.footprint_radius, geom.resolution)
+        unprobed = services.safety_layer() & UNPROBED  # questionable, unknown C, not avoided
+        centres = geom.world_to_cell(ahead)
+        # most ticks nothing unprobed lies near the path: one test over its bounding box
+        n = int(np.abs(offsets).max())
+        lo = np.maximum(centres.min(axis=0) - n, 0)
+        hi = np.minimum(centres.max(axis=0) + n + 1, geom.shape)
+        if not unprobed[lo[0]:hi[0], lo[1]:hi[1]].any():
+            return self.fail("nothing questionable ahead")
         # every cell within the margin of every point ahead, nearest point first
-        cells = (geom.world_to_cell(ahead)[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
+        cells = (centres[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
         cells = cells[geom.inside(cells)]
-        ids = services.mapper.map["region"][cells[:, 0], cells[:, 1]]
-        ids = ids[ids > 0]
-        _, first = np.unique(ids, return_index=True)
-        resolve = services.mapper.regions.resolve
-        avoided = {resolve(a) for a in services.avoid_regions}
-        for rid in ids[np.sort(first)]:  # in order along the path
-            rid = int(rid)
-            if rid not in avoided and services.mapper.regions.region(rid).collapsibility is None:
-                self.bb.region = rid
-                self.feedback_message = f"region {rid} ahead"
-                return Status.SUCCESS
-        return self.fail("nothing questionable ahead")
+        cells = cells[unprobed[cells[:, 0], cells[:, 1]] > 0]
+        if len(cells) == 0:
+            return self.fail("nothing questionable ahead")
+        rid = int(services.mapper.map["region"][cells[0, 0], cells[0, 1]])  # the first along the path
+        self.bb.region = rid
+        self.feedback_message = f"region {rid} ahead"
+        return Status.SUCCESS

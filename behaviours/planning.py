@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from terraprobe.behaviours.base import MissionBehaviour, Status
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from terraprobe.behaviours.base import MissionBehaviour, Status
 from terraprobe.errors import NoPathError, NoProbePointError, StartBlockedError
 from terraprobe.navigation import nearest_index
 from terraprobe.plugins_api import ProbeTarget
@@ -37,24 +37,48 @@ class PlanPathParams(BaseModel):
     #: keep the current path unless a new one is cheaper by this fraction: with two near-equal
     #: ways round an obstacle, replanning every tick would otherwise flip between them
     hysteresis: float = Field(0.1, ge=0, lt=1)
+    #: s of mission time between two plans while the current path stays valid (Nav2 replans at
+    #: 1 Hz); a path that turns lethal or dearer, the robot leaving it, or a probe result, an
+    #: avoided region or ground found blind (``services.revision``) replan at once; 0 replans
+    #: every tick
+    replan_period: float = Field(1.0, ge=0, le=60)
+
+
+#: m the robot may stray from its path before it replans from where it stands.
+OFF_PATH_M = 0.3
 
 
 class PlanPath(MissionBehaviour):
     """Plan from the robot to the goal on the current costmap; writes ``path``.
 
-    FAILURE on a typed "no path" (the runner turns it into outcome ``no_path``).
+    Replans when the path is missing, blocked (a lethal cell on the rest of it), dearer by more
+    than ``hysteresis`` than when it was planned, left behind (the robot more than 0.3 m off
+    it), when the map's revision changed (probe results, avoided regions, blind ground), and
+    every ``replan_period`` s for the routes new frames opened. FAILURE on a typed "no path"
+    (the runner turns it into outcome ``no_path``).
     """
 
     Params = PlanPathParams
     reads = ("path",)
     writes = ("path",)
 
+    def __init__(self, name: str, params, context) -> None:
+        super().__init__(name, params, context)
+        # kept across ticks (py_trees calls initialise() on every tick of a behaviour that ends)
+        self._planned: Path | None = None  # the path this behaviour last wrote
+        self._planned_cum: np.ndarray | None = None  # its cumulative cost per point then
+        self._planned_at = -np.inf
+        self._revision = -1
+
     def update(self) -> Status:
         services = self.services
         start = tuple(services.rig.state().pose.xy)
+        costmap = services.costmap()
+        why = self._replan_reason(costmap, start)
+        if why is None:
+            return Status.SUCCESS
         goal = tuple(services.mission.goal.position)
         label = f"path planner {services.mission.plugins.path_planner.use!r}"
-        costmap = services.costmap()
         try:
             try:
                 path = services.call(label, services.path_planner.plan, costmap, start, goal)
@@ -69,6 +93,7 @@ class PlanPath(MissionBehaviour):
         except NoPathError as exc:
             services.no_path_reason = str(exc) or type(exc).__name__
             self.bb.path = None
+            self._planned = None
             services.rig.stop()
             return self.fail(f"no path: {services.no_path_reason}")
         except PluginCallError as exc:
@@ -80,11 +105,37 @@ class PlanPath(MissionBehaviour):
         services.no_path_reason = None
         path = self._keep_previous(path, costmap, start)
         self.bb.path = path
+        self._planned = path
+        self._planned_cum = _cumulative_cost(costmap, path.points)
+        self._planned_at = services.now()
+        self._revision = services.revision
         if services.recorder is not None:
             services.recorder.log_path(path.points)
-        self.feedback_message = f"{path.length:.1f} m"
+        self.feedback_message = f"{path.length:.1f} m ({why})"
         return Status.SUCCESS
 
+    def _replan_reason(self, costmap, start: tuple[float, float]) -> str | None:
+        """Why the path must be planned again now, or None to keep it."""
+        services = self.services
+        old = self.get("path")
+        if old is None or old is not self._planned or self._planned_cum is None or len(old.points) < 2:
+            return "no path"
+        if services.revision != self._revision:
+            return "map revised"
+        if services.now() - self._planned_at >= self.params.replan_period:
+            return "periodic"
+        k = nearest_index(old.points, np.asarray(start))
+        rest = old.points[k:]
+        if len(rest) < 2 or np.hypot(*(rest[0] - np.asarray(start))) > OFF_PATH_M:
+            return "off the path"
+        now = costmap.path_cost(np.vstack([np.asarray(start)[None], rest]))
+        if not np.isfinite(now):
+            return "path blocked"
+        with np.errstate(invalid="ignore"):  # NaN: planned from a lethal cell (inf - inf)
+            then = self._planned_cum[-1] - self._planned_cum[k]
+        if not np.isfinite(then) or now > (1.0 + self.params.hysteresis) * then + costmap.geometry.resolution:
+            return "path dearer"
+        return None
 
     def _keep_previous(self, new: Path, costmap, start: tuple[float, float]) -> Path:
         """The previous path from the robot on, if still free and not much dearer than ``new``."""
@@ -92,15 +143,23 @@ class PlanPath(MissionBehaviour):
         if old is None or len(old.points) < 2 or self.params.hysteresis == 0:
             return new
         rest = old.points[nearest_index(old.points, np.asarray(start)):]
-        if len(rest) < 2 or np.linalg.norm(rest[0] - np.asarray(start)) > 0.3:
+        if len(rest) < 2 or np.linalg.norm(rest[0] - np.asarray(start)) > OFF_PATH_M:
             return new
-        if not np.allclose(rest[-1], new.points[-1], atol=costmap.geometry.resolution):
+        if np.abs(rest[-1] - new.points[-1]).max() > costmap.geometry.resolution:
             return new  # the goal end moved
         old_cost = costmap.path_cost(np.vstack([np.asarray(start)[None], rest]))
         new_cost = costmap.path_cost(new.points)
         if np.isfinite(old_cost) and new_cost >= (1.0 - self.params.hysteresis) * old_cost:
             return Path(rest, old_cost, dict(old.meta, kept=True))
         return new
+
+
+def _cumulative_cost(costmap, points: np.ndarray) -> np.ndarray:
+    """Cost (costmap units) of the path from its first point to each point (N,)."""
+    c = costmap.cost_at(points)
+    d = np.diff(points, axis=0)
+    seg = np.sqrt((d * d).sum(axis=1)) * 0.5 * (c[:-1] + c[1:])
+    return np.concatenate([[0.0], np.cumsum(seg)])
 
 
 class SelectProbePoint(MissionBehaviour):

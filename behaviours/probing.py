@@ -136,8 +136,7 @@ class UpdateMap(MissionBehaviour):
         rid = self.current_region()
         if probe is None or probe.get("collapsibility") is None or rid is None:
             return self.fail("no valid probe to apply")
-        self.services.mapper.apply_probe(rid, probe["collapsibility"])
-        self.services.invalidate()
+        self.services.apply_probe(rid, probe["collapsibility"])
         return Status.SUCCESS
 
 
@@ -165,7 +164,6 @@ class AvoidRegion(MissionBehaviour):
         rid = self.current_region()
         if rid is None:
             return self.fail("no region")
-        self.services.avoid_regions[rid] = "could not be probed"
-        self.services.invalidate()
+        self.services.avoid_region(rid, "could not be probed")
         self.services.event(f"region {rid} could not be probed: avoided")
         return Status.SUCCESS

@@ -1,7 +1,13 @@
 """Mission figures: the default tree's own cost per tick, and the paper mission's real-time factor.
 
-``tick_overhead_ms``: wall time of ``tree.tick()`` minus the time spent inside plugin calls and
-map updates (perception, planning, sensing): what the tree and the behaviours' own logic cost.
+``tick_overhead_ms``: what the tree and the behaviours' own logic cost per tick, without
+perception: along the paper mission's first ``ticks`` ticks, after each live tick the tree is
+ticked twice more at the same state (the rig not stepped) with ``perceive`` standing in as
+SUCCESS (no new frame); wall time minus the time inside plugin calls and map updates
+(``services.work_time_s``: planning, sensing, costmap and safety-layer updates), median of those
+ticks. ``tick_overhead_live_ms``: the same subtraction on the live ticks themselves, where
+rendering, mapping and physics run between and inside them and leave the CPU caches cold (a
+trivial ten-node py_trees tree costs ~0.05 ms warm and ~0.25 ms right after such work).
 ``mission_rtf``: simulated seconds per wall second for the paper's simulation mission with
 everything on (camera at 5 Hz, segmenter, mapping, planning, probing, rerun recording).
 """
@@ -12,6 +18,7 @@ import tempfile
 import time
 
 import numpy as np
+import py_trees
 
 
 def _runner(mission: str, out_dir: str | None, record: bool):
@@ -26,23 +33,35 @@ def _runner(mission: str, out_dir: str | None, record: bool):
     return runner
 
 
-def tick_overhead_ms(ticks: int = 60) -> float:
-    """Median over ticks of (tree tick wall time - plugin and map time), in ms."""
+def _own_time(runner) -> float:
+    """Seconds of one ``tree.tick()`` outside plugin calls and map updates."""
+    before = runner.services.work_time_s
+    started = time.perf_counter()
+    runner.tree.tick()
+    return time.perf_counter() - started - (runner.services.work_time_s - before)
+
+
+def tick_overheads_ms(ticks: int = 60, repeats: int = 2) -> tuple[float, float]:
+    """(without perception, live): medians in ms, see the module docstring."""
     runner = _runner("plants-on-soft-soil", None, False)
-    samples = []
+    perceive = [n for n in runner.tree.root.iterate() if n.name == "perceive"]
+    live, steady = [], []
     try:
         for _ in range(ticks):
             if runner.outcome is not None:
                 break
-            before = runner.services.work_time_s
-            started = time.perf_counter()
-            runner.tree.tick()
-            elapsed = time.perf_counter() - started
-            samples.append(elapsed - (runner.services.work_time_s - before))
+            live.append(_own_time(runner))
+            for node in perceive:
+                node.update = lambda: py_trees.common.Status.SUCCESS
+            try:
+                steady.extend(_own_time(runner) for _ in range(repeats))
+            finally:
+                for node in perceive:
+                    del node.update  # back to the class's own update
             runner.rig.step(1.0 / runner.mission.limits.rate)
     finally:
         runner.close()
-    return float(np.median(samples) * 1000.0)
+    return float(np.median(steady) * 1000.0), float(np.median(live) * 1000.0)
 
 
 def mission_rtf() -> tuple[float, str]:
@@ -59,13 +78,14 @@ def mission_rtf() -> tuple[float, str]:
 
 
 def run(repeats: int = 1) -> dict[str, float | str]:
-    overheads = [tick_overhead_ms() for _ in range(max(1, repeats))]
+    runs = [tick_overheads_ms() for _ in range(max(1, repeats))]
     rtfs, outcome = [], ""
     for _ in range(max(1, repeats)):
         rtf, outcome = mission_rtf()
         rtfs.append(rtf)
     return {
-        "tick_overhead_ms": round(float(np.median(overheads)), 4),
+        "tick_overhead_ms": round(float(np.median([r[0] for r in runs])), 4),
+        "tick_overhead_live_ms": round(float(np.median([r[1] for r in runs])), 4),
         "mission_rtf": round(float(np.median(rtfs)), 2),
         "mission_outcome": outcome,
     }

@@ -197,6 +197,7 @@ class PybulletRig(Rig):
 
     _shift_rate = np.zeros(2)
     _steps_offset = 0
+    _state_cache: tuple[int, RobotState] | None = None
 
     def _read_contacts(self) -> None:
         p, c = self._p, self._cid
@@ -338,12 +339,19 @@ class PybulletRig(Rig):
         self._cmd = (0.0, 0.0)
 
     def state(self) -> RobotState:
+        """The trunk's state after the last physics step (cached until the next one: the
+        behaviours ask for it many times per tick)."""
+        cached = self._state_cache
+        if cached is not None and cached[0] == self._steps:
+            return cached[1]
         p, c = self._p, self._cid
         pos, orn = self._pose
         roll, pitch, yaw = p.getEulerFromQuaternion(orn)
         lin, _ = p.getBaseVelocity(self._rid, physicsClientId=c)
-        return RobotState(Pose2D(float(pos[0]), float(pos[1]), float(yaw)), float(pos[2]), float(roll),
-                          float(pitch), float(math.hypot(lin[0], lin[1])), self._t)
+        state = RobotState(Pose2D(float(pos[0]), float(pos[1]), float(yaw)), float(pos[2]), float(roll),
+                           float(pitch), float(math.hypot(lin[0], lin[1])), self._t)
+        self._state_cache = (self._steps, state)
+        return state
 
     @property
     def peak_foot_load(self) -> float:

@@ -18,7 +18,8 @@ def wrap_angle(angle: float) -> float:
 
 def nearest_index(path: np.ndarray, xy: np.ndarray) -> int:
     """Index of the path point nearest to ``xy``."""
-    return int(np.argmin(np.sum((path - xy) ** 2, axis=1)))
+    d = path - xy
+    return int(np.argmin(np.einsum("ij,ij->i", d, d)))
 
 
 def pursuit_command(
@@ -37,24 +38,24 @@ def pursuit_command(
     """
     if len(path) == 0:
         return 0.0, 0.0
-    xy = pose.xy
-    start = nearest_index(path, xy)
-    ahead = path[start:]
-    dist = np.linalg.norm(ahead - xy, axis=1)
-    beyond = np.nonzero(dist >= lookahead)[0]
-    target = ahead[beyond[0]] if len(beyond) else ahead[-1]
-    dx, dy = target - xy
+    x, y = pose.x, pose.y
+    d = path - (x, y)
+    d2 = np.einsum("ij,ij->i", d, d)
+    start = int(np.argmin(d2))
+    beyond = np.flatnonzero(d2[start:] >= lookahead * lookahead)
+    tx, ty = path[start + beyond[0]] if len(beyond) else path[-1]
+    dx, dy = float(tx) - x, float(ty) - y
     if math.hypot(dx, dy) < 1e-6:
         return 0.0, 0.0
     alpha = wrap_angle(math.atan2(dy, dx) - pose.yaw)
     if abs(alpha) > 2.6:
         alpha = abs(alpha)  # target nearly behind: always turn left, so noise cannot flip the turn
-    yaw_rate = float(np.clip(2.0 * alpha, -max_yaw_rate, max_yaw_rate))
+    yaw_rate = min(max(2.0 * alpha, -max_yaw_rate), max_yaw_rate)
     if abs(alpha) > turn_in_place:
         return 0.0, yaw_rate
-    remaining = float(np.linalg.norm(path[-1] - xy))
+    remaining = math.sqrt(float(d2[-1]))
     speed = max_speed * math.cos(alpha) * min(1.0, remaining / max(lookahead, 1e-6) + 0.3)
-    return float(np.clip(speed, 0.0, max_speed)), yaw_rate
+    return min(max(speed, 0.0), max_speed), yaw_rate
 
 
 @functools.lru_cache(maxsize=64)
@@ -84,7 +85,14 @@ def points_ahead(path: np.ndarray, xy: np.ndarray, distance: float, spacing: flo
     rest = path[nearest_index(path, xy):]
     if len(rest) < 2:
         return rest.copy()
-    seg = np.linalg.norm(np.diff(rest, axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
+    # only the stretch within ``distance``: a path is long, the look ahead short
+    take = 16
+    while True:
+        part = rest[:take]
+        d = np.diff(part, axis=0)
+        s = np.concatenate([[0.0], np.cumsum(np.sqrt(np.einsum("ij,ij->i", d, d)))])
+        if s[-1] >= distance or take >= len(rest):
+            break
+        take *= 4
     stops = np.arange(0.0, min(distance, s[-1]) + 1e-9, spacing)
-    return np.stack([np.interp(stops, s, rest[:, 0]), np.interp(stops, s, rest[:, 1])], axis=1)
+    return np.stack([np.interp(stops, s, part[:, 0]), np.interp(stops, s, part[:, 1])], axis=1)

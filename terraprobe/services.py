@@ -39,6 +39,9 @@ START_CLEARANCE = 0.5
 #: Ticks the robot may wait in front of ground its camera does not see before it plans around it.
 UNSEEN_PATIENCE_TICKS = 10
 
+#: Bit flags of :meth:`MissionServices.safety_layer`: what a footprint cell may not be.
+UNSEEN, LETHAL, AVOIDED, UNPROBED = 1, 2, 4, 8
+
 #: A plugin call that takes longer than this is considered hung (s, wall clock: a hang is a
 #: property of the computer, not of the mission).
 PLUGIN_CALL_TIMEOUT_S = 30.0
@@ -112,7 +115,11 @@ class MissionServices:
     _unseen: dict[tuple[int, int], int] = field(default_factory=dict)
     call_timeout_s: float = PLUGIN_CALL_TIMEOUT_S
     work_time_s: float = 0.0  # wall time spent in plugin calls and map updates (for benchmarks)
+    #: Counts the map changes a path must answer at once (probe results, avoided regions, ground
+    #: found blind); new frames do not count (the planner replans for them on its own period).
+    revision: int = 0
     _costmap: Costmap | None = None
+    _safety: np.ndarray | None = None
     _worker: _Worker = field(default_factory=_Worker)
 
     def __post_init__(self) -> None:
@@ -165,28 +172,50 @@ class MissionServices:
 
     # --- maps --------------------------------------------------------------------------------
     def invalidate(self) -> None:
-        """Forget the cached costmap (after the maps changed)."""
+        """Forget the cached costmap and safety layer (after the maps, the cells stood on or
+        the avoided regions changed)."""
         self._costmap = None
+        self._safety = None
+
+    def revise(self) -> None:
+        """The map changed in a way the current path must answer at once (see ``revision``)."""
+        self.revision += 1
+        self.invalidate()
+
+    def avoid_region(self, region_id: int, why: str) -> None:
+        """Make region ``region_id`` lethal for planning and unsafe for the footprint."""
+        self.avoid_regions[region_id] = why
+        self.revise()
+
+    def apply_probe(self, region_id: int, collapsibility: float) -> None:
+        """Fuse a probe's collapsibility into region ``region_id`` of the map (paper Alg. 1)."""
+        self.timed(self.mapper.apply_probe, region_id, collapsibility)
+        self.revise()
 
     def costmap(self) -> Costmap:
         """The mapper's costmap, with regions the robot must avoid made lethal (cached)."""
         if self._costmap is None:
-            cm = self.timed(self.mapper.costmap, self.footprint_radius + PLANNING_MARGIN)
-            blind = self.blind & ~self.mapper.observed
-            if blind.any():
-                blind = ndimage.binary_dilation(blind, structure=self._disk())  # the footprint's reach
-                cm = cm.copy()  # the mapper's costmap is live: never write into it
-                cm.cost[blind] = np.inf
-                cm.lethal |= blind
-            if self.avoid_regions:
-                cm = cm.copy()
-                region = self.mapper.map["region"]
-                resolve = self.mapper.regions.resolve
-                avoid = np.isin(region, [r for r in map(resolve, self.avoid_regions) if r is not None])
-                cm.cost[avoid] = np.inf
-                cm.lethal |= avoid
-            self._costmap = cm
+            self._costmap = self.timed(self._compute_costmap)
         return self._costmap
+
+    def _compute_costmap(self) -> Costmap:
+        """The mapper's costmap inflated by the footprint plus the planning margin, with cells
+        the camera failed to see from close by and avoided regions made lethal."""
+        cm = self.mapper.costmap(self.footprint_radius + PLANNING_MARGIN)
+        blind = self.blind & ~self.mapper.observed
+        if blind.any():
+            blind = ndimage.binary_dilation(blind, structure=self._disk())  # the footprint's reach
+            cm = cm.copy()  # the mapper's costmap is live: never write into it
+            cm.cost[blind] = np.inf
+            cm.lethal |= blind
+        if self.avoid_regions:
+            cm = cm.copy()
+            region = self.mapper.map["region"]
+            resolve = self.mapper.regions.resolve
+            avoid = np.isin(region, [r for r in map(resolve, self.avoid_regions) if r is not None])
+            cm.cost[avoid] = np.inf
+            cm.lethal |= avoid
+        return cm
 
     def _disk(self) -> np.ndarray:
         offsets = disk_offsets(self.footprint_radius, self.mapper.map.geometry.resolution)
@@ -206,7 +235,7 @@ class MissionServices:
             unseen = ~(self.mapper.observed[cells[:, 0], cells[:, 1]] | self.stood_on[cells[:, 0], cells[:, 1]])
             self.blind[cells[unseen, 0], cells[unseen, 1]] = True
             self._unseen.pop(key)
-            self.invalidate()
+            self.revise()
             self.event(f"ground near ({xy[0]:.2f}, {xy[1]:.2f}) stays unseen: planning around it")
 
     def mark_stood_on(self, radius: float | None = None) -> None:
@@ -214,49 +243,105 @@ class MissionServices:
         the legs carry the robot there."""
         state = self.rig.state()
         cells = footprint_cells(self.mapper.map.geometry, state.pose.xy, radius or self.footprint_radius)
-        self.stood_on[cells[:, 0], cells[:, 1]] = True
+        if not self.stood_on[cells[:, 0], cells[:, 1]].all():
+            self.stood_on[cells[:, 0], cells[:, 1]] = True
+            self._safety = None
 
-    def _seen(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-        return self.mapper.observed[i, j] | self.stood_on[i, j]
+    def safety_layer(self) -> np.ndarray:
+        """Per-cell uint8 flags of what a footprint must not touch (cached until
+        :meth:`invalidate`): ``UNSEEN`` (neither observed nor stood on, unless a single-cell gap
+        whose four neighbours are seen: a leaf that hides one 5 cm cell hides no hole a foot
+        could drop into), ``LETHAL`` (traversability at or below ``terrain.lethal_below``),
+        ``AVOIDED`` (a region the tree gave up on), ``UNPROBED`` (a questionable region of
+        unknown collapsibility, not avoided). Derived from the map once per map update, so
+        every footprint test afterwards is one gather (counted as map work)."""
+        padded, n = self._padded_safety()
+        return padded[n:-n, n:-n]
 
-    def _isolated_gaps(self, i: np.ndarray, j: np.ndarray) -> bool:
-        """Whether every unseen cell (i, j) is a single-cell gap: all four neighbours seen. A leaf
-        that hides one 5 cm cell from the camera hides no hole a foot could drop into."""
-        nx, ny = self.stood_on.shape
-        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-            a, b = i + di, j + dj
-            inside = (a >= 0) & (a < nx) & (b >= 0) & (b < ny)
-            if not inside.all() or not self._seen(a, b).all():
-                return False
-        return True
+    def _padded_safety(self) -> tuple[np.ndarray, int]:
+        """The safety layer with a rim of footprint radius (cells) of zeros, and that rim."""
+        if self._safety is None:
+            self._safety = self.timed(self._compute_safety)
+        return self._safety
 
-    def footprint_problem(self, xy: np.ndarray) -> str | None:
-        """Why the footprint at ``xy`` (m) would be unsafe, or None when it is safe.
+    def _compute_safety(self) -> tuple[np.ndarray, int]:
+        grid = self.mapper.map
+        seen = self.mapper.observed | self.stood_on
+        padded = np.pad(seen, 1)  # beyond the map counts as unseen: no gap there is isolated
+        isolated = padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:]
+        flags = (~seen & ~isolated).astype(np.uint8) * UNSEEN
+        flags[grid["traversability"] <= self.mission.terrain.lethal_below] |= LETHAL
+        region = grid["region"]
+        regions = self.mapper.regions
+        ids = regions.ids()
+        if ids:
+            lut = np.zeros(max(int(region.max()), max(ids)) + 1, dtype=np.uint8)
+            avoided = {regions.resolve(r) for r in self.avoid_regions}
+            for rid in ids:
+                if rid in avoided:
+                    lut[rid] = AVOIDED
+                elif regions.region(rid).collapsibility is None:
+                    lut[rid] = UNPROBED
+            flags |= lut[region]
+        rim = int(np.abs(disk_offsets(self.footprint_radius, grid.geometry.resolution)).max()) + 1
+        return np.pad(flags, rim), rim
+
+    def path_problem(self, points: np.ndarray) -> tuple[int, str] | None:
+        """The first of (N, 2) footprint centres ``points`` (m) that would be unsafe, as
+        (index, why), or None when all are safe.
 
         Never an unobserved cell, a lethal cell, an avoided region, or (unless the policy trusts
-        vision) a questionable region whose collapsibility is unknown (DESIGN section 3).
+        vision) a questionable region whose collapsibility is unknown (DESIGN section 3). Cells
+        beyond the map's edge are not tested; a footprint wholly outside is ``outside the map``.
         """
-        grid = self.mapper.map
-        cells = footprint_cells(grid.geometry, xy, self.footprint_radius)
-        if len(cells) == 0:
-            return "outside the map"
-        i, j = cells[:, 0], cells[:, 1]
-        observed = self._seen(i, j)
-        if not observed.all() and not self._isolated_gaps(i[~observed], j[~observed]):
-            return "unobserved ground"
-        traversability = grid["traversability"][i, j]
-        lethal_below = self.mission.terrain.lethal_below
-        if np.any(traversability <= lethal_below):
-            return "lethal ground"
-        region = grid["region"][i, j]
-        ids = {int(r) for r in np.unique(region) if r > 0}
-        avoided = {self.mapper.regions.resolve(r): why for r, why in self.avoid_regions.items()}
-        for rid in ids:
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        if len(pts) == 0:
+            return None
+        geo = self.mapper.map.geometry
+        padded, rim = self._padded_safety()
+        offsets = disk_offsets(self.footprint_radius, geo.resolution)
+        centre = np.floor((pts - geo.origin) / geo.resolution).astype(np.intp)
+        nx, ny = geo.shape
+        forbidden = np.uint8(UNSEEN | LETHAL | AVOIDED | (0 if self.policy.allow_questionable else UNPROBED))
+        # the footprints of centres on the map stay within the zero rim: one gather, no clipping
+        on_map = (centre >= 0).all(axis=1) & (centre[:, 0] < nx) & (centre[:, 1] < ny)
+        i = centre[:, 0, None] + offsets[None, :, 0]
+        j = centre[:, 1, None] + offsets[None, :, 1]
+        if on_map.all():
+            flags = padded[i + rim, j + rim] & forbidden
+            inside = None
+        else:
+            inside = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
+            flags = padded[np.clip(i, 0, nx - 1) + rim, np.clip(j, 0, ny - 1) + rim] & forbidden
+            flags[~inside] = 0
+        bad = flags.any(axis=1)
+        if inside is not None:
+            bad |= ~inside.any(axis=1)
+        if not bad.any():
+            return None
+        k = int(np.argmax(bad))
+        f = flags[k]
+        if inside is not None and not inside[k].any():
+            return k, "outside the map"
+        if np.any(f & UNSEEN):
+            return k, "unobserved ground"
+        if np.any(f & LETHAL):
+            return k, "lethal ground"
+        hit = f > 0
+        regions = self.mapper.regions
+        avoided = {regions.resolve(r): why for r, why in self.avoid_regions.items()}
+        for rid in np.unique(self.mapper.map["region"][i[k][hit], j[k][hit]]):
+            rid = int(rid)
             if rid in avoided:
-                return f"avoided region {rid} ({avoided[rid]})"
-            if not self.policy.allow_questionable and self.mapper.regions.region(rid).collapsibility is None:
-                return f"questionable region {rid} not probed"
-        return None
+                return k, f"avoided region {rid} ({avoided[rid]})"
+            return k, f"questionable region {rid} not probed"
+        return k, "unsafe ground"  # pragma: no cover - every flag is named above
+
+    def footprint_problem(self, xy: np.ndarray) -> str | None:
+        """Why the footprint at ``xy`` (m) would be unsafe, or None when it is safe
+        (see :meth:`path_problem`)."""
+        found = self.path_problem(np.asarray(xy, dtype=np.float64).reshape(1, 2))
+        return None if found is None else found[1]
 
 
 def finite_or_raise(label: str, value: float) -> float:

@@ -47,10 +47,10 @@ class Costmap:
         if len(points) < 2:
             return 0.0
         c = self.cost_at(points)
-        if not np.all(np.isfinite(c)):
+        if not np.isfinite(c).all():
             return float("inf")
-        seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
-        return float(np.sum(seg * 0.5 * (c[:-1] + c[1:])))
+        d = np.diff(points, axis=0)
+        return float(np.sqrt((d * d).sum(axis=1)) @ (0.5 * (c[:-1] + c[1:])))
 
     def is_lethal(self, xy: np.ndarray) -> np.ndarray:
         """Whether (N, 2) positions (m) are lethal or outside the map."""

@@ -82,14 +82,27 @@ def grid_to_image(layer: np.ndarray) -> np.ndarray:
     return np.swapaxes(np.asarray(layer), 0, 1)[::-1]
 
 
+def _ramp_lut(levels: int = 256) -> np.ndarray:
+    """``levels`` RGB colours sampled evenly along :data:`_RAMP` (linear between its stops)."""
+    s = np.linspace(0.0, len(_RAMP) - 1, levels)
+    k = np.minimum(s.astype(np.int64), len(_RAMP) - 2)
+    f = (s - k)[:, None]
+    return np.round(_RAMP[k] * (1.0 - f) + _RAMP[k + 1] * f).astype(np.uint8)
+
+
+_RAMP_LUT = _ramp_lut()
+
+
 def colorize_scalar(
     values: np.ndarray, vmin: float | None = None, vmax: float | None = None
 ) -> np.ndarray:
     """RGBA uint8 picture of a scalar array (viridis-like ramp), elementwise ``(...)`` -> ``(..., 4)``.
 
-    The range defaults to the finite data's min and max; NaN is transparent (alpha 0).
+    The range defaults to the finite data's min and max; NaN is transparent (alpha 0). Values are
+    quantised to 256 levels of the ramp (one table lookup per cell: cheap enough to colour every
+    map layer of a recording).
     """
-    v = np.asarray(values, dtype=np.float64)
+    v = np.asarray(values, dtype=np.float32)
     finite = np.isfinite(v)
     if vmin is None or vmax is None:
         if finite.any():
@@ -99,13 +112,15 @@ def colorize_scalar(
         vmin = lo if vmin is None else vmin
         vmax = hi if vmax is None else vmax
     span = vmax - vmin if vmax > vmin else 1.0
-    s = np.clip((np.where(finite, v, vmin) - vmin) / span, 0.0, 1.0) * (len(_RAMP) - 1)
-    k = np.minimum(s.astype(np.int64), len(_RAMP) - 2)
-    f = (s - k)[..., None]
-    rgb = _RAMP[k] * (1.0 - f) + _RAMP[k + 1] * f
+    scale = (len(_RAMP_LUT) - 1) / span
+    s = np.where(finite, v, np.float32(vmin))
+    s -= np.float32(vmin)
+    s *= np.float32(scale)
+    np.clip(s, 0.0, len(_RAMP_LUT) - 1, out=s)
+    idx = np.rint(s).astype(np.uint8)
     out = np.empty(v.shape + (4,), dtype=np.uint8)
-    out[..., :3] = np.round(rgb).astype(np.uint8)
-    out[..., 3] = np.where(finite, 255, 0)
+    out[..., :3] = _RAMP_LUT[idx]
+    out[..., 3] = np.where(finite, np.uint8(255), np.uint8(0))
     return out
 
 

@@ -165,3 +165,19 @@ def test_missing_map_or_layer_still_writes(tmp_path):
     lay = map_layout(GEOM)
     u, v = lay.cell_px(2, 2)
     assert tuple(img[v, u]) == GREY
+
+
+def test_scalar_ramp_ends_middle_and_nan():
+    # the ramp's stops (viridis-like): the range's ends take the first and last stop, its middle
+    # the middle stop (2 of 0..4), values outside clamp, NaN is transparent
+    got = colors.colorize_scalar(np.array([0.0, 5.0, 10.0, -3.0, 42.0, np.nan]), 0.0, 10.0)
+    assert [tuple(c) for c in got[:, :3]] == [(68, 1, 84), (33, 145, 140), (253, 231, 37), (68, 1, 84),
+                                            (253, 231, 37), (68, 1, 84)]
+    assert got[:, 3].tolist() == [255, 255, 255, 255, 255, 0]
+    # between stops 1 (59, 82, 139) and 2 (33, 145, 140), a quarter of the way (s = 0.375 of the
+    # range -> 1.5 stops): the mean of the two, within the 256-level quantisation
+    mid = colors.colorize_scalar(np.array([3.75]), 0.0, 10.0)[0, :3].astype(int)
+    assert np.abs(mid - np.array([46, 113.5, 139.5])).max() <= 1.5
+    # default range: the finite data's min and max
+    auto = colors.colorize_scalar(np.array([[2.0, np.nan], [4.0, 3.0]]))
+    assert tuple(auto[0, 0, :3]) == (68, 1, 84) and tuple(auto[1, 0, :3]) == (253, 231, 37)

@@ -1,0 +1,144 @@
+"""MissionServices' footprint safety (DESIGN section 3) on hand-made maps.
+
+A 2 m x 2 m map of 0.05 m cells, footprint radius 0.3 m (6 cells): a footprint centred on the
+middle of cell (20, 20) covers the cells within 6 of it. Every expected answer below follows from
+that geometry and the rules: unseen (unless a single-cell gap), lethal, avoided, unprobed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from terraprobe.schema import Mission
+from terraprobe.services import AVOIDED, LETHAL, UNPROBED, UNSEEN, MissionServices
+from terraprobe.terrain import TerrainMapper
+from terraprobe.terrain.box import Box
+from terraprobe.types import Pose2D, RobotState
+
+RES = 0.05
+
+
+class StandingRig:
+    """Only what the services ask of a rig outside a run: where the robot stands."""
+
+    time = 0.0
+
+    def state(self) -> RobotState:
+        return RobotState(Pose2D(1.9, 1.9, 0.0), 0.45, 0.0, 0.0, 0.0, 0.0)
+
+    def stop(self) -> None:
+        pass
+
+
+def centre(i: int, j: int) -> np.ndarray:
+    return np.array([(i + 0.5) * RES, (j + 0.5) * RES])
+
+
+@pytest.fixture()
+def services() -> MissionServices:
+    mission = Mission.model_validate({
+        "terraprobe": 1, "name": "safety", "world": {"bounds": [0.0, 0.0, 2.0, 2.0]},
+        "goal": {"position": [1.5, 1.5]},
+    })
+    mapper = TerrainMapper.from_mission(mission)
+    mapper.observed[...] = True
+    mapper.map["traversability"][...] = 1.0
+    s = MissionServices(mission=mission, rig=StandingRig(), mapper=mapper, segmenter=None,
+                        path_planner=None, probe_planner=None, force_sensor=None)
+    s.stood_on[...] = False
+    s.invalidate()
+    return s
+
+
+def test_observed_traversable_ground_is_safe(services):
+    assert services.footprint_problem(centre(20, 20)) is None
+    assert services.path_problem(np.array([centre(10, 10), centre(20, 20), centre(30, 30)])) is None
+    assert not services.safety_layer().any()
+
+
+def test_single_cell_gap_is_tolerated_two_cells_are_not(services):
+    services.mapper.observed[20, 20] = False
+    services.invalidate()
+    assert services.safety_layer()[20, 20] == 0  # four seen neighbours: an isolated gap
+    assert services.footprint_problem(centre(20, 20)) is None
+    services.mapper.observed[20, 21] = False
+    services.invalidate()
+    assert services.safety_layer()[20, 20] == UNSEEN
+    assert services.footprint_problem(centre(20, 20)) == "unobserved ground"
+
+
+def test_stood_on_counts_as_seen(services):
+    services.mapper.observed[18:23, 18:23] = False
+    services.invalidate()
+    assert services.footprint_problem(centre(20, 20)) == "unobserved ground"
+    services.stood_on[18:23, 18:23] = True
+    services.invalidate()
+    assert services.footprint_problem(centre(20, 20)) is None
+
+
+def test_lethal_cell_inside_and_just_outside_the_footprint(services):
+    services.mapper.map["traversability"][25, 20] = 0.1  # 5 cells = 0.25 m away: inside
+    services.invalidate()
+    assert services.safety_layer()[25, 20] == LETHAL
+    assert services.footprint_problem(centre(20, 20)) == "lethal ground"
+    assert services.footprint_problem(centre(18, 20)) is None  # 7 cells = 0.35 m: outside
+    # the first of several footprint centres that touches it
+    found = services.path_problem(np.array([centre(10, 20), centre(15, 20), centre(21, 20), centre(25, 20)]))
+    assert found == (2, "lethal ground")
+
+
+def test_unseen_is_named_before_lethal(services):
+    services.mapper.map["traversability"][22, 20] = 0.0
+    services.mapper.observed[18, 20] = services.mapper.observed[18, 21] = False
+    services.invalidate()
+    assert services.footprint_problem(centre(20, 20)) == "unobserved ground"
+
+
+def _plant_region(services) -> int:
+    codes = np.zeros(services.mapper.map.geometry.shape, dtype=np.int32)
+    codes[24:30, 18:23] = 1  # plants (the first questionable class)
+    services.mapper.regions.update(codes, Box(0, codes.shape[0], 0, codes.shape[1]))
+    services.invalidate()
+    (rid,) = services.mapper.regions.ids()
+    return rid
+
+
+def test_unprobed_region_probed_region_and_trusting_vision(services):
+    rid = _plant_region(services)
+    assert services.safety_layer()[25, 20] == UNPROBED
+    assert services.footprint_problem(centre(20, 20)) == f"questionable region {rid} not probed"
+    assert services.footprint_problem(centre(17, 20)) is None  # 7 cells from the region's edge
+    services.policy.allow_questionable = True
+    assert services.footprint_problem(centre(20, 20)) is None
+    services.policy.allow_questionable = False
+    services.apply_probe(rid, 0.0)  # hard ground under the plants
+    assert services.revision == 1
+    assert services.footprint_problem(centre(20, 20)) is None
+
+
+def test_avoided_region(services):
+    rid = _plant_region(services)
+    services.avoid_region(rid, "could not be probed")
+    assert services.safety_layer()[25, 20] == AVOIDED
+    assert services.footprint_problem(centre(20, 20)) == f"avoided region {rid} (could not be probed)"
+    services.policy.allow_questionable = True  # trusting vision does not enter an avoided region
+    assert services.footprint_problem(centre(20, 20)) == f"avoided region {rid} (could not be probed)"
+
+
+def test_map_edge_and_outside(services):
+    # cells beyond the edge are not tested; a footprint wholly beyond it is
+    assert services.footprint_problem(centre(0, 0)) is None
+    assert services.footprint_problem(np.array([-1.0, 1.0])) == "outside the map"
+    services.mapper.map["traversability"][0, 3] = 0.0
+    services.invalidate()
+    assert services.path_problem(np.array([[-1.0, 1.0], [0.02, 0.02]])) == (0, "outside the map")
+    assert services.path_problem(np.array([[0.3, 1.0], [-0.2, 0.1]])) == (1, "lethal ground")
+
+
+def test_the_layer_is_cached_until_invalidated(services):
+    assert services.footprint_problem(centre(20, 20)) is None
+    services.mapper.map["traversability"][20, 20] = 0.0
+    assert services.footprint_problem(centre(20, 20)) is None  # the cached layer
+    services.invalidate()
+    assert services.footprint_problem(centre(20, 20)) == "lethal ground"
