@@ -20,28 +20,47 @@ class FollowParams(BaseModel):
     trust_vision: bool = False  # True: questionable ground is entered unprobed (no probing)
 
 
-def _drive_along(behaviour: MissionBehaviour, points: np.ndarray, params: FollowParams) -> tuple[Status, str]:
-    """One control step along ``points``: command the rig, or stop when the way ahead is unsafe.
+class PathDriver:
+    """One control step along a path per call: command the rig, or stop when the way ahead is
+    unsafe. A step at the same map version, robot state and path repeats the last command
+    without recomputing it (nothing it reads has changed, and the robot has learned nothing new
+    about unseen ground ahead)."""
 
-    Returns RUNNING while moving or turning, FAILURE (with the reason) when it had to stop.
-    """
-    services = behaviour.services
-    state = services.rig.state()
-    speed = services.mission.robot.speed
-    forward, yaw_rate = pursuit_command(state.pose, points, speed, params.lookahead)
-    if forward > 0:
-        ahead = points_ahead(points, state.pose.xy, params.check_distance, services.mapper.map.geometry.resolution * 2)
-        found = services.path_problem(ahead)
-        if found is not None:
-            k, problem = found
-            point = ahead[k]
-            if problem == "unobserved ground":
-                services.note_unseen(point)
-            # rotating on the spot keeps the feet where they are: look before stepping
-            services.rig.set_velocity(0.0, yaw_rate)
-            return Status.FAILURE, f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})"
-    services.rig.set_velocity(forward, yaw_rate)
-    return Status.RUNNING, f"v={forward:.2f} m/s w={yaw_rate:.2f} rad/s"
+    def __init__(self, behaviour: MissionBehaviour, params: FollowParams) -> None:
+        self.behaviour = behaviour
+        self.params = params
+        self._memo: tuple | None = None  # (key, points, (forward, yaw rate), status, message)
+
+    def step(self, points: np.ndarray) -> tuple[Status, str]:
+        """RUNNING while moving or turning, FAILURE (with the reason) when it had to stop."""
+        services = self.behaviour.services
+        state = services.rig.state()
+        key = (services.version, id(points), state, services.policy.allow_questionable)
+        memo = self._memo
+        if memo is not None and memo[0] == key and memo[1] is points:
+            services.rig.set_velocity(*memo[2])
+            return memo[3], memo[4]
+        command, status, message = self._compute(points, state)
+        services.rig.set_velocity(*command)
+        self._memo = (key, points, command, status, message)
+        return status, message
+
+    def _compute(self, points: np.ndarray, state) -> tuple[tuple[float, float], Status, str]:
+        services = self.behaviour.services
+        params = self.params
+        forward, yaw_rate = pursuit_command(state.pose, points, services.mission.robot.speed, params.lookahead)
+        if forward > 0:
+            ahead = points_ahead(points, state.pose.xy, params.check_distance,
+                                 services.mapper.map.geometry.resolution * 2)
+            found = services.path_problem(ahead)
+            if found is not None:
+                k, problem = found
+                point = ahead[k]
+                if problem == "unobserved ground":
+                    services.note_unseen(point)
+                # rotating on the spot keeps the feet where they are: look before stepping
+                return (0.0, yaw_rate), Status.FAILURE, f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})"
+        return (forward, yaw_rate), Status.RUNNING, f"v={forward:.2f} m/s w={yaw_rate:.2f} rad/s"
 
 
 class FollowPath(MissionBehaviour):
@@ -50,6 +69,10 @@ class FollowPath(MissionBehaviour):
     Params = FollowParams
     reads = ("path",)
 
+    def __init__(self, name: str, params, context) -> None:
+        super().__init__(name, params, context)
+        self._driver = PathDriver(self, self.params)
+
     def update(self) -> Status:
         # the running follower sets the safety policy, so two followers in one tree may differ
         self.services.policy.allow_questionable = self.params.trust_vision
@@ -57,7 +80,7 @@ class FollowPath(MissionBehaviour):
         if path is None:
             self.services.rig.stop()
             return self.fail("no path")
-        status, self.feedback_message = _drive_along(self, path.points, self.params)
+        status, self.feedback_message = self._driver.step(path.points)
         return status
 
     def terminate(self, new_status: Status) -> None:
@@ -77,6 +100,11 @@ class Approach(MissionBehaviour):
 
     Params = ApproachParams
     reads = ("target",)
+
+    def __init__(self, name: str, params, context) -> None:
+        super().__init__(name, params, context)
+        follow = FollowParams(lookahead=self.params.lookahead, check_distance=self.params.check_distance)
+        self._driver = PathDriver(self, follow)
 
     def initialise(self) -> None:
         self._path = None
@@ -110,8 +138,7 @@ class Approach(MissionBehaviour):
             except PluginCallError as exc:
                 return self.plugin_failed(exc)
             self._path = plan.points
-        follow = FollowParams(lookahead=self.params.lookahead, check_distance=self.params.check_distance)
-        status, self.feedback_message = _drive_along(self, self._path, follow)
+        status, self.feedback_message = self._driver.step(self._path)
         if status == Status.FAILURE:
             self._path = None  # replan from here next tick
             return Status.RUNNING if "unobserved" in self.feedback_message else Status.FAILURE

@@ -53,15 +53,37 @@ class DetectQuestionable(MissionBehaviour):
     reads = ("path",)
     writes = ("region",)
 
+    def __init__(self, name: str, params, context) -> None:
+        super().__init__(name, params, context)
+        self._memo: tuple | None = None  # (key, path, region id or None) of the last search
+
     def update(self) -> Status:
         services = self.services
         path = self.get("path")
         if path is None:
             return self.fail("no path")
-        geom = services.mapper.map.geometry
-        ahead = points_ahead(path.points, services.rig.state().pose.xy, self.params.lookahead, geom.resolution)
-        if len(ahead) == 0:
+        state = services.rig.state()
+        key = (services.version, id(path), state)
+        memo = self._memo
+        if memo is not None and memo[0] == key and memo[1] is path:  # same map, path and pose
+            rid = memo[2]
+        else:
+            rid = self._first_unprobed(path, state.pose.xy)
+            self._memo = (key, path, rid)
+        if rid is None:
             return self.fail("nothing questionable ahead")
+        self.bb.region = rid
+        self.feedback_message = f"region {rid} ahead"
+        return Status.SUCCESS
+
+    def _first_unprobed(self, path, xy: np.ndarray) -> int | None:
+        """The id of the first unprobed, not avoided questionable region within the margin of
+        the path ahead, in order along the path; None when there is none."""
+        services = self.services
+        geom = services.mapper.map.geometry
+        ahead = points_ahead(path.points, xy, self.params.lookahead, geom.resolution)
+        if len(ahead) == 0:
+            return None
         offsets = disk_offsets(self.params.margin + services.footprint_radius, geom.resolution)
         unprobed = services.safety_layer() & UNPROBED  # questionable, unknown C, not avoided
         centres = geom.world_to_cell(ahead)
@@ -70,14 +92,11 @@ class DetectQuestionable(MissionBehaviour):
         lo = np.maximum(centres.min(axis=0) - n, 0)
         hi = np.minimum(centres.max(axis=0) + n + 1, geom.shape)
         if not unprobed[lo[0]:hi[0], lo[1]:hi[1]].any():
-            return self.fail("nothing questionable ahead")
+            return None
         # every cell within the margin of every point ahead, nearest point first
         cells = (centres[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
         cells = cells[geom.inside(cells)]
         cells = cells[unprobed[cells[:, 0], cells[:, 1]] > 0]
         if len(cells) == 0:
-            return self.fail("nothing questionable ahead")
-        rid = int(services.mapper.map["region"][cells[0, 0], cells[0, 1]])  # the first along the path
-        self.bb.region = rid
-        self.feedback_message = f"region {rid} ahead"
-        return Status.SUCCESS
+            return None
+        return int(services.mapper.map["region"][cells[0, 0], cells[0, 1]])  # the first along the path

@@ -69,14 +69,22 @@ class PlanPath(MissionBehaviour):
         self._planned_cum: np.ndarray | None = None  # its cumulative cost per point then
         self._planned_at = -np.inf
         self._revision = -1
+        self._checked: tuple | None = None  # (services.version, path, robot state) found valid
 
     def update(self) -> Status:
         services = self.services
-        start = tuple(services.rig.state().pose.xy)
+        state = services.rig.state()
+        path = self.get("path")
+        key = (services.version, id(path), state)
+        if key == self._checked and path is self._planned:  # nothing the check reads has changed
+            return Status.SUCCESS
+        start = tuple(state.pose.xy)
         costmap = services.costmap()
         why = self._replan_reason(costmap, start)
         if why is None:
+            self._checked = key
             return Status.SUCCESS
+        self._checked = None
         goal = tuple(services.mission.goal.position)
         label = f"path planner {services.mission.plugins.path_planner.use!r}"
         try:

@@ -118,6 +118,9 @@ class MissionServices:
     #: Counts the map changes a path must answer at once (probe results, avoided regions, ground
     #: found blind); new frames do not count (the planner replans for them on its own period).
     revision: int = 0
+    #: Counts every change of what the behaviours derive from the maps (costmap, safety layer):
+    #: a result computed at one version and robot state holds until either changes.
+    version: int = 0
     _costmap: Costmap | None = None
     _safety: np.ndarray | None = None
     _worker: _Worker = field(default_factory=_Worker)
@@ -176,6 +179,7 @@ class MissionServices:
         the avoided regions changed)."""
         self._costmap = None
         self._safety = None
+        self.version += 1
 
     def revise(self) -> None:
         """The map changed in a way the current path must answer at once (see ``revision``)."""
@@ -246,6 +250,7 @@ class MissionServices:
         if not self.stood_on[cells[:, 0], cells[:, 1]].all():
             self.stood_on[cells[:, 0], cells[:, 1]] = True
             self._safety = None
+            self.version += 1
 
     def safety_layer(self) -> np.ndarray:
         """Per-cell uint8 flags of what a footprint must not touch (cached until
