@@ -61,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     train = sub.add_parser("train-segmenter", help="train the learned segmenter on rendered frames", description="Render frames with the pybullet rig and train the learned segmenter; writes its weights.")
     train.add_argument("--out", required=True, help="weights file to write (.pt)")
-    train.add_argument("--frames", type=int, default=900, help="rendered training frames")
+    train.add_argument("--frames", type=int, default=1800, help="rendered training frames")
     train.add_argument("--epochs", type=int, default=36, help="training epochs")
     train.add_argument("--seed", type=int, default=0, help="seed for scenes, views and the network")
     return parser

@@ -476,7 +476,7 @@ def frames_to_planes(frames: Sequence[RGBDFrame], inputs: Sequence[str], size: t
     return xs, ys
 
 
-def train(out_path: str | Path, n_frames: int = 900, epochs: int = 36, seed: int = 0, *,
+def train(out_path: str | Path, n_frames: int = 1800, epochs: int = 36, seed: int = 0, *,
           size: tuple[int, int] = DEFAULT_SIZE, crop: tuple[int, int] | None = DEFAULT_CROP, source: str = "rig",
           batch_size: int = 16, lr: float = 4e-3,
           width: int = 16, inputs: Sequence[str] | None = None, val_frames: int = 48, max_steps: int | None = None,

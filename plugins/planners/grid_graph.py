@@ -240,7 +240,10 @@ def coarse_upper_bound(
     # a cell in the remainder strip joins the last whole block; the fine check below covers it
     bs = (min(start[0] // f, bx - 1), min(start[1] // f, by - 1))
     bg = (min(goal[0] // f, bx - 1), min(goal[1] // f, by - 1))
-    blocks = np.asarray(cost[: bx * f, : by * f], dtype=np.float32).reshape(bx, f, by, f).max(axis=(1, 3))
+    # max over each f x f block, one axis at a time (a single reduction over axes (1, 3) of the
+    # 4-d view runs ~5x slower: it strides across rows for every output element)
+    fine = np.asarray(cost[: bx * f, : by * f], dtype=np.float32)
+    blocks = fine.reshape(bx, f, by * f).max(axis=1).reshape(bx, by, f).max(axis=2)
     if not (np.isfinite(blocks[bs]) and np.isfinite(blocks[bg])):
         return math.inf
     w = edge_weights(blocks, resolution * f)
