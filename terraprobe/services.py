@@ -122,7 +122,7 @@ class MissionServices:
     #: a result computed at one version and robot state holds until either changes.
     version: int = 0
     _costmap: Costmap | None = None
-    _safety: np.ndarray | None = None
+    _safety: tuple[np.ndarray, int] | None = None  # padded safety layer, rim (cells)
     _worker: _Worker = field(default_factory=_Worker)
 
     def __post_init__(self) -> None:
@@ -332,15 +332,14 @@ class MissionServices:
             return k, "unobserved ground"
         if np.any(f & LETHAL):
             return k, "lethal ground"
+        # the flags left are AVOIDED or UNPROBED, on region cells: name the lowest id
         hit = f > 0
+        rid = int(self.mapper.map["region"][i[k][hit], j[k][hit]].min())
         regions = self.mapper.regions
-        avoided = {regions.resolve(r): why for r, why in self.avoid_regions.items()}
-        for rid in np.unique(self.mapper.map["region"][i[k][hit], j[k][hit]]):
-            rid = int(rid)
-            if rid in avoided:
-                return k, f"avoided region {rid} ({avoided[rid]})"
-            return k, f"questionable region {rid} not probed"
-        return k, "unsafe ground"  # pragma: no cover - every flag is named above
+        why = {regions.resolve(r): w for r, w in self.avoid_regions.items()}.get(rid)
+        if why is not None:
+            return k, f"avoided region {rid} ({why})"
+        return k, f"questionable region {rid} not probed"
 
     def footprint_problem(self, xy: np.ndarray) -> str | None:
         """Why the footprint at ``xy`` (m) would be unsafe, or None when it is safe
