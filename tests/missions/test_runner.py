@@ -203,3 +203,25 @@ def test_bench_missions_tabulates_against_expectations(tmp_path, capsys):
     assert row["as_expected"] and row["unmet"] == [] and row["probes"] == 1 and row["falls"] == 0
     assert summary["success_rate"] == 1.0
     assert (tmp_path / "soft-but-walkable" / "report.json").exists()
+
+
+def test_tick_overhead_benchmark_measures_both_figures_and_restores_perceive(monkeypatch):
+    # the figures themselves are timings (reported, never asserted); what is checked is that the
+    # harness ticks the real mission, subtracts work, and puts perceive's own update back
+    from terraprobe.benchmarks import mission_perf
+
+    made = []
+    real = mission_perf._runner
+
+    def keep(*args):
+        made.append(real(*args))
+        return made[-1]
+
+    monkeypatch.setattr(mission_perf, "_runner", keep)
+    without, live = mission_perf.tick_overheads_ms(ticks=4)
+    assert 0.0 < without and 0.0 < live
+    (runner,) = made
+    assert runner.ticks == 0  # the harness ticks the tree itself, never the runner's loop
+    perceive = next(n for n in runner.tree.root.iterate() if n.name == "perceive")
+    assert "update" not in vars(perceive)  # the class's own update again
+    assert len(runner.services.probes) == 0 and runner.services.version > 0
