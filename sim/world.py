@@ -232,6 +232,8 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
             for rgba, (V, I) in zip(visuals.PLANT_GREENS, visuals.plant_blades(patch.area, rng, sim.surface_height)):
                 for b in visuals._mesh_bodies(p, cid, V, I, rgba):
                     sim.body_class[b] = plants
+    if sim.crust is not None:  # the undergrowth hides the crust beneath it (water does not)
+        sim.crust.hide_under([pt.area for pt in world.patches if pt.cover == "plants"], CRUST_TILE_SIZE)
     return sim
 
 
