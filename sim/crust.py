@@ -58,22 +58,19 @@ class Crust:
         cells = {b: (int(i), int(j)) for b, (i, j) in zip(bodies, ij)}
         return cls(p, cid, bodies, float(spec.capacity), cells=cells)
 
-    def hide_under(self, areas, size: float, margin: float = 0.05) -> int:
-        """Stop drawing the tiles (``size`` m squares) that lie, grown by ``margin`` m, within
-        one of the convex ``areas`` (``contains(x, y)``); returns how many. For areas under an
-        opaque cover: the tiles never show there, whole or broken, yet TinyRenderer would
-        rasterise each of them every frame (~15 ms under the paper mission's bush). The margin
-        keeps the tiles at a cover's edge, where its sheet (whole 5 cm cells) may not reach."""
-        hidden = 0
-        r = size / 2 + margin
+    def hide(self, hidden, size: float) -> int:
+        """Stop drawing the tiles (``size`` m squares) for which ``hidden(x0, y0, x1, y1)`` is
+        True (see :func:`terraprobe.sim.visuals.under_cover`); returns how many. Under an opaque
+        cover the tiles never show, whole or broken, yet TinyRenderer would rasterise each of
+        them every frame (~15 ms under the paper mission's bush)."""
+        count = 0
+        h = size / 2
         for b in self.bodies:
             x, y, _ = self.p.getBasePositionAndOrientation(b, physicsClientId=self.cid)[0]
-            cx = np.array([x - r, x + r, x + r, x - r])
-            cy = np.array([y - r, y - r, y + r, y + r])
-            if any(np.all(area.contains(cx, cy)) for area in areas):
+            if hidden(x - h, y - h, x + h, y + h):
                 self.p.changeVisualShape(b, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=self.cid)
-                hidden += 1
-        return hidden
+                count += 1
+        return count
 
     def update(self, contact_loads: dict[int, float], dt: float) -> list[int]:
         """Filter this step's loads (tile body -> N); remove and return the tiles that gave way."""

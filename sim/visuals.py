@@ -48,9 +48,10 @@ def ground_texture_file(rng: np.random.Generator, size: int = 256) -> str:
     return path
 
 
-def ground_mesh(rects_z, cell: float = 0.5, tex_tile: float = 2.0) -> tuple[list, list, list]:
+def ground_mesh(rects_z, cell: float = 0.5, tex_tile: float = 2.0, hidden=None) -> tuple[list, list, list]:
     """Upward quads over rectangles ``(x0, y0, x1, y1, z)`` split on a ``cell`` (m) grid, with
     texture coordinates tiling the texture every ``tex_tile`` m: (vertices, indices, uvs).
+    ``hidden(x0, y0, x1, y1, z)`` True leaves a quad out (ground no camera can see).
 
     One mesh of small triangles renders much faster in TinyRenderer than the boxes' own faces:
     its cost grows with each triangle's screen bounding box, and huge faces that reach behind
@@ -63,6 +64,8 @@ def ground_mesh(rects_z, cell: float = 0.5, tex_tile: float = 2.0) -> tuple[list
         ys = _splits(y0, y1, cell)
         for xa, xb in zip(xs[:-1], xs[1:]):
             for ya, yb in zip(ys[:-1], ys[1:]):
+                if hidden is not None and hidden(xa, ya, xb, yb, z):
+                    continue
                 ox = np.floor(xa / tex_tile + 1e-9) * tex_tile
                 oy = np.floor(ya / tex_tile + 1e-9) * tex_tile
                 b = len(V)
@@ -71,6 +74,18 @@ def ground_mesh(rects_z, cell: float = 0.5, tex_tile: float = 2.0) -> tuple[list
                     UV.append([(x - ox) / tex_tile, (y - oy) / tex_tile])
                 I += [b, b + 1, b + 2, b, b + 2, b + 3]
     return V, I, UV
+
+
+def under_cover(areas, margin: float = 0.05):
+    """``hidden(x0, y0, x1, y1)``: whether a rectangle grown by ``margin`` m lies within one of
+    the convex ``areas`` (``contains(x, y)``), i.e. under an opaque cover's sheet, which is made
+    of whole 5 cm cells and may fall short of the area's edge by less than the margin."""
+    def hidden(x0: float, y0: float, x1: float, y1: float) -> bool:
+        cx = np.array([x0 - margin, x1 + margin, x1 + margin, x0 - margin])
+        cy = np.array([y0 - margin, y0 - margin, y1 + margin, y1 + margin])
+        return any(bool(np.all(area.contains(cx, cy))) for area in areas)
+
+    return hidden
 
 
 def _splits(a: float, b: float, cell: float) -> list[float]:

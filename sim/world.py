@@ -146,8 +146,12 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
         p.changeVisualShape(b, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=cid)
         add_terrain(b, spec)
         floors.append((r.x0, r.y0, r.x1, r.y1, top + 1e-4))
-    # the ground is seen through one textured mesh of small quads (fast to render)
-    V, I, UV = visuals.ground_mesh(floors)
+    # the ground is seen through one textured mesh of small quads (fast to render); none at
+    # z = 0 under plants: their opaque undergrowth hides it (water does not) and TinyRenderer
+    # would pay for it. Floors below 0 stay: pits and voids have no walls, a camera may look
+    # into them from the side
+    covered = visuals.under_cover([pt.area for pt in world.patches if pt.cover == "plants"], margin=0.15)
+    V, I, UV = visuals.ground_mesh(floors, hidden=lambda x0, y0, x1, y1, z: z >= 0 and covered(x0, y0, x1, y1))
     visuals._mesh_bodies(p, cid, V, I, (1, 1, 1, 1), UV, tex)
 
     # ---- collapsible crust ---------------------------------------------------------------
@@ -232,8 +236,8 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
             for rgba, (V, I) in zip(visuals.PLANT_GREENS, visuals.plant_blades(patch.area, rng, sim.surface_height)):
                 for b in visuals._mesh_bodies(p, cid, V, I, rgba):
                     sim.body_class[b] = plants
-    if sim.crust is not None:  # the undergrowth hides the crust beneath it (water does not)
-        sim.crust.hide_under([pt.area for pt in world.patches if pt.cover == "plants"], CRUST_TILE_SIZE)
+    if sim.crust is not None:
+        sim.crust.hide(covered, CRUST_TILE_SIZE)
     return sim
 
 

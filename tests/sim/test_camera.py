@@ -95,33 +95,51 @@ def test_ground_truth(scene):
     assert scene.ground_truth(0.0, 0.0).patch is None
 
 
-def test_crust_under_plants_is_not_drawn_and_the_picture_is_the_same():
-    # plants over collapsible ground, plus bare collapsible ground beside them: the tiles under
-    # the opaque undergrowth are skipped by the renderer, the bare ones are drawn, and drawing
-    # the skipped ones again changes no pixel, depth or label
+def test_ground_and_crust_under_plants_are_not_drawn_and_the_picture_is_the_same(monkeypatch):
+    # plants over collapsible and over hard ground, bare collapsible ground beside them: what lies
+    # under the opaque undergrowth (crust tiles, ground at z = 0) is skipped by the renderer, the
+    # bare crust is drawn, and a world that draws everything renders the same pixels, depths and
+    # labels
+    from terraprobe.sim import visuals
+
     m = mission(patches=[
         {"name": "bush", "area": {"box": [2.0, -1.0, 3.2, 1.0]}, "cover": "plants", "ground": "collapsible"},
         {"name": "bare", "area": {"box": [3.2, -1.0, 4.0, 1.0]}, "cover": "none", "ground": "collapsible"},
+        {"name": "grass", "area": {"box": [0.0, -2.4, 1.6, -1.2]}, "cover": "plants", "ground": "hard"},
     ])
-    rig = make_rig(m, depth_noise=False)  # two renders of one view must agree exactly
-    try:
-        p, c = rig._p, rig._cid
-        crust = rig.world.crust
-        alpha = {b: p.getVisualShapeData(b, physicsClientId=c)[0][7][3] for b in crust.bodies}
-        x = {b: p.getBasePositionAndOrientation(b, physicsClientId=c)[0][0] for b in crust.bodies}
-        hidden = [b for b in crust.bodies if alpha[b] == 0.0]
-        # 0.2 m tiles: under the bush, those 5 cm clear of its edges (x 2.05-3.15 m: 3 columns
-        # of centres 2.3, 2.5, ... within [2.15, 3.05]); none on the bare patch
-        assert hidden and all(2.15 <= x[b] <= 3.05 for b in hidden)
-        assert all(alpha[b] == 1.0 for b in crust.bodies if x[b] > 3.3)
-        views = [((1.0, 0.0, 0.8), (2.8, 0.0, 0.0)), ((2.6, -1.8, 0.6), (2.6, 0.0, 0.0))]
-        before = [rig.render_view(eye, target) for eye, target in views]
-        for b in hidden:
-            p.changeVisualShape(b, -1, rgbaColor=[1, 1, 1, 1], physicsClientId=c)
-        after = [rig.render_view(eye, target) for eye, target in views]
-        for f0, f1 in zip(before, after):
-            assert np.array_equal(f0.rgb, f1.rgb)
-            assert np.array_equal(f0.depth, f1.depth)
-            assert np.array_equal(f0.truth, f1.truth)
-    finally:
-        rig.close()
+    views = [((1.0, 0.0, 0.8), (2.8, 0.0, 0.0)), ((2.6, -1.8, 0.6), (2.6, 0.0, 0.0)), ((-0.5, -1.6, 0.7), (1.0, -1.6, 0.0))]
+
+    ground_mesh = visuals.ground_mesh
+    quads: list[int] = []
+
+    def counting_ground_mesh(*args, **kwargs):
+        out = ground_mesh(*args, **kwargs)
+        quads.append(len(out[1]) // 6)
+        return out
+
+    monkeypatch.setattr(visuals, "ground_mesh", counting_ground_mesh)
+
+    def render_all():
+        rig = make_rig(m, depth_noise=False)  # two renders of one view must agree exactly
+        try:
+            p, c = rig._p, rig._cid
+            crust = rig.world.crust.bodies
+            alpha = {b: p.getVisualShapeData(b, physicsClientId=c)[0][7][3] for b in crust}
+            x = {b: p.getBasePositionAndOrientation(b, physicsClientId=c)[0][0] for b in crust}
+            return [rig.render_view(eye, target) for eye, target in views], alpha, x, quads[-1]
+        finally:
+            rig.close()
+
+    skipped, alpha, x, vertices = render_all()
+    hidden = [b for b in alpha if alpha[b] == 0.0]
+    # 0.2 m tiles: under the bush, those 5 cm clear of its edges (centres within [2.15, 3.05]
+    # m); none on the bare patch
+    assert hidden and all(2.15 <= x[b] <= 3.05 for b in hidden)
+    assert all(alpha[b] == 1.0 for b in alpha if x[b] > 3.3)
+    monkeypatch.setattr(visuals, "under_cover", lambda areas, margin=0.05: lambda *rect: False)
+    drawn, alpha_all, _, vertices_all = render_all()
+    assert all(a == 1.0 for a in alpha_all.values()) and vertices < vertices_all  # less drawn
+    for f0, f1 in zip(skipped, drawn):
+        assert np.array_equal(f0.rgb, f1.rgb)
+        assert np.array_equal(f0.depth, f1.depth)
+        assert np.array_equal(f0.truth, f1.truth)
