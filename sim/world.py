@@ -150,7 +150,9 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
     # z = 0 under plants: their opaque undergrowth hides it (water does not) and TinyRenderer
     # would pay for it. Floors below 0 stay: pits and voids have no walls, a camera may look
     # into them from the side
-    covered = visuals.under_cover([pt.area for pt in world.patches if pt.cover == "plants"], margin=0.15)
+    plant_areas = [pt.area for pt in world.patches if pt.cover == "plants"]
+    raised = [rel.area for rel in world.relief if rel.kind in ("block", "ramp")]
+    covered = visuals.under_cover(plant_areas, margin=0.15, raised=raised)
     V, I, UV = visuals.ground_mesh(floors, hidden=lambda x0, y0, x1, y1, z: z >= 0 and covered(x0, y0, x1, y1))
     visuals._mesh_bodies(p, cid, V, I, (1, 1, 1, 1), UV, tex)
 
@@ -236,8 +238,8 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
             for rgba, (V, I) in zip(visuals.PLANT_GREENS, visuals.plant_blades(patch.area, rng, sim.surface_height)):
                 for b in visuals._mesh_bodies(p, cid, V, I, rgba):
                     sim.body_class[b] = plants
-    if sim.crust is not None:
-        sim.crust.hide(covered, CRUST_TILE_SIZE)
+    if sim.crust is not None:  # tiles 5 cm inside the sheet's reach: they sit at its own height
+        sim.crust.hide(visuals.under_cover(plant_areas, margin=0.05, raised=raised), CRUST_TILE_SIZE)
     return sim
 
 

@@ -136,7 +136,7 @@ def test_ground_and_crust_under_plants_are_not_drawn_and_the_picture_is_the_same
     # m); none on the bare patch
     assert hidden and all(2.15 <= x[b] <= 3.05 for b in hidden)
     assert all(alpha[b] == 1.0 for b in alpha if x[b] > 3.3)
-    monkeypatch.setattr(visuals, "under_cover", lambda areas, margin=0.05: lambda *rect: False)
+    monkeypatch.setattr(visuals, "under_cover", lambda *args, **kwargs: lambda *rect: False)
     drawn, alpha_all, _, vertices_all = render_all()
     assert all(a == 1.0 for a in alpha_all.values()) and vertices < vertices_all  # less drawn
     for f0, f1 in zip(skipped, drawn):
