@@ -55,9 +55,8 @@ def simplify_path(cost: np.ndarray, geometry: GridGeometry, cells: np.ndarray) -
     cells = np.asarray(cells, dtype=np.int64)
     pts = geometry.cell_to_world(cells)
     n = len(pts)
-    if n <= 2:
-        c = segment_cost(cost, geometry, pts[0], pts[-1]) if n == 2 else 0.0
-        return pts, c
+    if n == 1:
+        return pts, 0.0
     c = np.asarray(cost, dtype=np.float64)[cells[:, 0], cells[:, 1]]
     steps = np.linalg.norm(np.diff(cells, axis=0), axis=1) * geometry.resolution
     cum = np.concatenate([[0.0], np.cumsum(steps * 0.5 * (c[:-1] + c[1:]))])
