@@ -22,6 +22,27 @@ class NoParams(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
 
 
+class InputsMemo:
+    """One remembered answer and what it was computed from: the services' map ``version``, the
+    robot state and an object by identity (a path). Behaviours ticked again before any of those
+    changed repeat the answer instead of recomputing it."""
+
+    def __init__(self) -> None:
+        self._key: tuple | None = None
+        self._obj: Any = None
+        self.value: Any = None
+
+    def holds(self, services: MissionServices, state: Any, obj: Any, *extra: Any) -> bool:
+        """Whether the remembered answer was computed from exactly these inputs."""
+        return self._key == (services.version, id(obj), state, *extra) and self._obj is obj
+
+    def remember(self, services: MissionServices, state: Any, obj: Any, value: Any, *extra: Any) -> None:
+        self._key, self._obj, self.value = (services.version, id(obj), state, *extra), obj, value
+
+    def forget(self) -> None:
+        self._key, self._obj, self.value = None, None, None
+
+
 class MissionBehaviour(py_trees.behaviour.Behaviour):
     """A behaviour that calls :class:`MissionServices` and declares its blackboard keys.
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from terraprobe.behaviours.base import MissionBehaviour, Status
+from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
 from terraprobe.errors import NoPathError
 from terraprobe.navigation import points_ahead, pursuit_command, wrap_angle
 from terraprobe.services import PluginCallError
@@ -29,20 +29,17 @@ class PathDriver:
     def __init__(self, behaviour: MissionBehaviour, params: FollowParams) -> None:
         self.behaviour = behaviour
         self.params = params
-        self._memo: tuple | None = None  # (key, points, (forward, yaw rate), status, message)
+        self._memo = InputsMemo()  # ((forward, yaw rate), status, message)
 
     def step(self, points: np.ndarray) -> tuple[Status, str]:
         """RUNNING while moving or turning, FAILURE (with the reason) when it had to stop."""
         services = self.behaviour.services
         state = services.rig.state()
-        key = (services.version, id(points), state, services.policy.allow_questionable)
-        memo = self._memo
-        if memo is not None and memo[0] == key and memo[1] is points:
-            services.rig.set_velocity(*memo[2])
-            return memo[3], memo[4]
-        command, status, message = self._compute(points, state)
+        policy = services.policy.allow_questionable
+        if not self._memo.holds(services, state, points, policy):
+            self._memo.remember(services, state, points, self._compute(points, state), policy)
+        command, status, message = self._memo.value
         services.rig.set_velocity(*command)
-        self._memo = (key, points, command, status, message)
         return status, message
 
     def _compute(self, points: np.ndarray, state) -> tuple[tuple[float, float], Status, str]:

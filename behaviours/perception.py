@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from terraprobe.behaviours.base import MissionBehaviour, Status
+from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
 from terraprobe.navigation import disk_offsets, points_ahead
 from terraprobe.services import UNPROBED, PluginCallError
 from terraprobe.types import Segmentation
@@ -55,7 +55,7 @@ class DetectQuestionable(MissionBehaviour):
 
     def __init__(self, name: str, params, context) -> None:
         super().__init__(name, params, context)
-        self._memo: tuple | None = None  # (key, path, region id or None) of the last search
+        self._memo = InputsMemo()  # the last search's region id or None
 
     def update(self) -> Status:
         services = self.services
@@ -63,13 +63,9 @@ class DetectQuestionable(MissionBehaviour):
         if path is None:
             return self.fail("no path")
         state = services.rig.state()
-        key = (services.version, id(path), state)
-        memo = self._memo
-        if memo is not None and memo[0] == key and memo[1] is path:  # same map, path and pose
-            rid = memo[2]
-        else:
-            rid = self._first_unprobed(path, state.pose.xy)
-            self._memo = (key, path, rid)
+        if not self._memo.holds(services, state, path):  # a new map, path or pose
+            self._memo.remember(services, state, path, self._first_unprobed(path, state.pose.xy))
+        rid = self._memo.value
         if rid is None:
             return self.fail("nothing questionable ahead")
         self.bb.region = rid

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from terraprobe.behaviours.base import MissionBehaviour, Status
+from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
 from terraprobe.errors import NoPathError, NoProbePointError, StartBlockedError
 from terraprobe.navigation import nearest_index
 from terraprobe.plugins_api import ProbeTarget
@@ -69,22 +69,21 @@ class PlanPath(MissionBehaviour):
         self._planned_cum: np.ndarray | None = None  # its cumulative cost per point then
         self._planned_at = -np.inf
         self._revision = -1
-        self._checked: tuple | None = None  # (services.version, path, robot state) found valid
+        self._checked = InputsMemo()  # the inputs at which the path was last found valid
 
     def update(self) -> Status:
         services = self.services
         state = services.rig.state()
         path = self.get("path")
-        key = (services.version, id(path), state)
-        if key == self._checked and path is self._planned:  # nothing the check reads has changed
-            return Status.SUCCESS
+        if path is self._planned and self._checked.holds(services, state, path):
+            return Status.SUCCESS  # nothing the check reads has changed
         start = tuple(state.pose.xy)
         costmap = services.costmap()
         why = self._replan_reason(costmap, start)
         if why is None:
-            self._checked = key
+            self._checked.remember(services, state, path, True)
             return Status.SUCCESS
-        self._checked = None
+        self._checked.forget()
         goal = tuple(services.mission.goal.position)
         label = f"path planner {services.mission.plugins.path_planner.use!r}"
         try:
@@ -114,7 +113,7 @@ class PlanPath(MissionBehaviour):
         path = self._keep_previous(path, costmap, start)
         self.bb.path = path
         self._planned = path
-        self._planned_cum = _cumulative_cost(costmap, path.points)
+        self._planned_cum = costmap.cumulative_cost(path.points)
         self._planned_at = services.now()
         self._revision = services.revision
         if services.recorder is not None:
@@ -132,10 +131,10 @@ class PlanPath(MissionBehaviour):
             return "map revised"
         if services.now() - self._planned_at >= self.params.replan_period:
             return "periodic"
-        k = nearest_index(old.points, np.asarray(start))
-        rest = old.points[k:]
-        if len(rest) < 2 or np.hypot(*(rest[0] - np.asarray(start))) > OFF_PATH_M:
+        ahead = _ahead_of(old, start)
+        if ahead is None:
             return "off the path"
+        k, rest = ahead
         now = costmap.path_cost(np.vstack([np.asarray(start)[None], rest]))
         if not np.isfinite(now):
             return "path blocked"
@@ -150,9 +149,10 @@ class PlanPath(MissionBehaviour):
         old = self.get("path")
         if old is None or len(old.points) < 2 or self.params.hysteresis == 0:
             return new
-        rest = old.points[nearest_index(old.points, np.asarray(start)):]
-        if len(rest) < 2 or np.linalg.norm(rest[0] - np.asarray(start)) > OFF_PATH_M:
+        ahead = _ahead_of(old, start)
+        if ahead is None:
             return new
+        rest = ahead[1]
         if np.abs(rest[-1] - new.points[-1]).max() > costmap.geometry.resolution:
             return new  # the goal end moved
         old_cost = costmap.path_cost(np.vstack([np.asarray(start)[None], rest]))
@@ -162,12 +162,14 @@ class PlanPath(MissionBehaviour):
         return new
 
 
-def _cumulative_cost(costmap, points: np.ndarray) -> np.ndarray:
-    """Cost (costmap units) of the path from its first point to each point (N,)."""
-    c = costmap.cost_at(points)
-    d = np.diff(points, axis=0)
-    seg = np.sqrt((d * d).sum(axis=1)) * 0.5 * (c[:-1] + c[1:])
-    return np.concatenate([[0.0], np.cumsum(seg)])
+def _ahead_of(path: Path, start: tuple[float, float]) -> tuple[int, np.ndarray] | None:
+    """(index, points) of ``path`` from its point nearest ``start`` on, or None when fewer
+    than two are left or the robot is more than ``OFF_PATH_M`` from that point."""
+    k = nearest_index(path.points, np.asarray(start))
+    rest = path.points[k:]
+    if len(rest) < 2 or np.hypot(*(rest[0] - np.asarray(start))) > OFF_PATH_M:
+        return None
+    return k, rest
 
 
 class SelectProbePoint(MissionBehaviour):

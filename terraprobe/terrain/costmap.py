@@ -49,8 +49,23 @@ class Costmap:
         c = self.cost_at(points)
         if not np.isfinite(c).all():
             return float("inf")
+        lengths, means = self._segments(points, c)
+        return float(lengths @ means)
+
+    def cumulative_cost(self, points: np.ndarray) -> np.ndarray:
+        """(N,) cost from the first of (N, 2) ``points`` (m) to each, counted as
+        :meth:`path_cost` does; inf from a lethal point on (NaN where a repeated point sits on
+        one)."""
+        points = np.asarray(points, dtype=np.float64)
+        with np.errstate(invalid="ignore"):
+            lengths, means = self._segments(points, self.cost_at(points))
+            return np.concatenate([[0.0], np.cumsum(lengths * means)])
+
+    @staticmethod
+    def _segments(points: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each segment's length (m) and the mean of its end cells' per-metre costs ``c``."""
         d = np.diff(points, axis=0)
-        return float(np.sqrt((d * d).sum(axis=1)) @ (0.5 * (c[:-1] + c[1:])))
+        return np.sqrt((d * d).sum(axis=1)), 0.5 * (c[:-1] + c[1:])
 
     def is_lethal(self, xy: np.ndarray) -> np.ndarray:
         """Whether (N, 2) positions (m) are lethal or outside the map."""
