@@ -116,8 +116,9 @@ class Approach(MissionBehaviour):
         point = np.asarray(target.point)
         distance = float(np.linalg.norm(point - xy))
         rmin, rmax = services.mission.probing.reach
-        # the planner's band, with 2 cm of slack for the gait's sway
-        if rmin - 0.02 <= distance <= rmax + 0.02:
+        # inside the band itself: the arm accepts 2 cm beyond it, which is for the sway and
+        # drift while the robot stops, pauses and leans (stopping on the slack's edge left none)
+        if rmin <= distance <= rmax:
             bearing = wrap_angle(math.atan2(point[1] - xy[1], point[0] - xy[0]) - state.pose.yaw)
             if abs(bearing) <= self.params.facing:
                 services.rig.stop()

@@ -12,14 +12,23 @@ from terraprobe.types import Segmentation
 
 
 class Perceive(MissionBehaviour):
-    """Capture an RGB-D frame, segment it, integrate both into the terrain maps (SUCCESS)."""
+    """Take the rig's newest RGB-D frame, segment it, integrate both into the terrain maps
+    (SUCCESS). A frame already integrated (a camera slower than the tree, or one whose latency
+    hands the same capture to two ticks) is not integrated twice."""
 
     writes = ("frame", "segmentation")
+
+    def __init__(self, name: str, params, context) -> None:
+        super().__init__(name, params, context)
+        self._last_stamp: float | None = None
 
     def update(self) -> Status:
         services = self.services
         try:
             frame = services.call("rig.frame", services.rig.frame)
+            if frame.stamp == self._last_stamp:
+                self.feedback_message = f"no new frame since {frame.stamp:.2f} s"
+                return Status.SUCCESS
             seg = services.call(f"segmenter {services.mission.plugins.segmenter.use!r}", services.segmenter.segment, frame)
             if not isinstance(seg, Segmentation) or seg.labels.shape != frame.depth.shape:
                 raise PluginCallError(
@@ -29,6 +38,7 @@ class Perceive(MissionBehaviour):
         except PluginCallError as exc:
             return self.plugin_failed(exc)
         services.timed(services.mapper.integrate, frame, seg)
+        self._last_stamp = frame.stamp
         services.mark_stood_on()
         services.invalidate()
         self.bb.frame = frame

@@ -1,10 +1,12 @@
 """Pybullet rig performance: real-time factor walking with the camera on, and probe duration.
 
-``sim_rtf``: simulated seconds per wall second while trotting at 0.4 m/s and capturing a
-320 x 240 RGB-D frame every 0.2 s (5 Hz, the paper's rate) over a scene with plants, water,
-rocks and a block ahead (median of ``repeats`` runs of 4 simulated seconds).
+``sim_rtf``: simulated seconds per wall second while trotting at 0.4 m/s and taking the
+camera's 320 x 240 RGB-D frame every 0.2 s (5 Hz, the paper's rate; the rig's defaults: the
+camera renders in its own process, frames arrive 0.1 s after capture) over a scene with plants,
+water, rocks and a block ahead (median of ``repeats`` runs of 4 simulated seconds).
 ``probe_sim_s``: simulated seconds one full probe takes (aim, press, hold, retract) on hard
-ground at 0.6 m (median). Also reported: ``physics_rtf`` (no camera) and ``frame_ms``.
+ground at 0.6 m (median). Also reported: ``physics_rtf`` (no camera) and ``frame_ms`` (one
+render of the present view in the rig's own process, ``camera_latency: 0``).
 Run: ``python -m terraprobe.benchmarks.sim_perf`` (or ``python benchmarks/sim_perf.py``).
 """
 
@@ -57,6 +59,12 @@ def run(repeats: int = 3) -> dict[str, float]:
         try:
             rtf.append(_walk(rig, 4.0, camera=True))
             phys.append(_walk(rig, 2.0, camera=False))
+        finally:
+            rig.close()
+        rig = _rig(camera_latency=0.0)
+        try:
+            rig.set_velocity(0.4, 0.0)
+            rig.step(2.0)
             t0 = time.perf_counter()
             for _ in range(5):
                 rig.frame()

@@ -83,16 +83,122 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     return T
 
 
+class LinkCuller:
+    """Leaves out of a render the links of one body that lie wholly outside the camera's view.
+
+    TinyRenderer rasterises every triangle of every visual, on screen or not, and the triangles
+    of links behind the camera cost it most (their projected bounding boxes reach across the
+    screen): the AlienGo's ~8000 mesh triangles cost 3-8 ms a frame although the trunk camera
+    never sees them while walking. Each link gets a bounding sphere (m) around its URDF frame,
+    which holds all of its visual shapes; a link whose sphere lies beyond the near plane or a
+    side plane of the view frustum is drawn with alpha 0 (TinyRenderer skips it) for that one
+    render, so the picture is unchanged (tests/sim/test_camera.py compares)."""
+
+    def __init__(self, p, cid: int, body: int) -> None:
+        self._p, self._cid, self._body = p, cid, body
+        shapes: dict[int, list] = {}
+        radius: dict[int, float] = {}
+        for vs in p.getVisualShapeData(body, physicsClientId=cid):
+            link, geom, dims, mesh, pos = vs[1], vs[2], vs[3], vs[4], vs[5]
+            r = _shape_radius(p, geom, dims, mesh) + float(np.linalg.norm(pos))
+            if link == -1:  # the base pose is its centre of mass, off the URDF frame
+                r += float(np.linalg.norm(p.getDynamicsInfo(body, -1, physicsClientId=cid)[3]))
+            radius[link] = max(radius.get(link, 0.0), r)
+            shapes.setdefault(link, []).append(list(vs[7]))
+        self._shapes = shapes
+        self._links = [link for link in sorted(radius) if link >= 0]
+        self._radius = np.array([radius[link] for link in sorted(radius)])
+
+    def centres(self) -> np.ndarray:
+        """World positions (m) of the links' URDF frames, base first: (n, 3)."""
+        p, c, b = self._p, self._cid, self._body
+        base = p.getBasePositionAndOrientation(b, physicsClientId=c)[0]
+        rows = [base] if -1 in self._shapes else []
+        if self._links:
+            rows += [s[4] for s in p.getLinkStates(b, self._links, computeForwardKinematics=1, physicsClientId=c)]
+        return np.asarray(rows, dtype=float)
+
+    def outside(self, k: CameraIntrinsics, map_T_optical: np.ndarray) -> list[int]:
+        """The links (-1: the base) whose spheres lie wholly outside the view frustum."""
+        R, t = map_T_optical[:3, :3], map_T_optical[:3, 3]
+        pc = (self.centres() - t) @ R  # optical frame: x right, y down, z forward
+        r = self._radius
+        tx, ty = k.width / (2.0 * k.fx), k.height / (2.0 * k.fy)  # tan of the half angles
+        cx, cy = 1.0 / math.sqrt(1.0 + tx * tx), 1.0 / math.sqrt(1.0 + ty * ty)
+        out = (pc[:, 2] < NEAR - r) | (pc[:, 2] > FAR + r)
+        out |= (np.abs(pc[:, 0]) - pc[:, 2] * tx) * cx > r  # signed distance beyond a side plane
+        out |= (np.abs(pc[:, 1]) - pc[:, 2] * ty) * cy > r
+        links = ([-1] if -1 in self._shapes else []) + self._links
+        return [link for link, o in zip(links, out) if o]
+
+    def hide(self, links: list[int]) -> None:
+        self._recolour(links, hidden=True)
+
+    def show(self, links: list[int]) -> None:
+        self._recolour(links, hidden=False)
+
+    def _recolour(self, links: list[int], hidden: bool) -> None:
+        p, c, b = self._p, self._cid, self._body
+        for link in links:
+            for i, rgba in enumerate(self._shapes[link]):
+                colour = [*rgba[:3], 0.0] if hidden else rgba
+                p.changeVisualShape(b, link, shapeIndex=i, rgbaColor=colour, physicsClientId=c)
+
+
+def _shape_radius(p, geom: int, dims, mesh: bytes) -> float:
+    """Radius (m) of a sphere about a visual shape's own origin that holds it."""
+    if geom == p.GEOM_SPHERE:
+        return float(dims[0])
+    if geom == p.GEOM_BOX:
+        return float(np.linalg.norm(dims)) / 2.0
+    if geom in (p.GEOM_CYLINDER, p.GEOM_CAPSULE):
+        length, r = float(dims[0]), float(dims[1])
+        return math.hypot(length / 2.0, r) + (r if geom == p.GEOM_CAPSULE else 0.0)
+    if geom == p.GEOM_MESH and mesh:
+        return _mesh_radius(mesh.decode()) * float(max(dims))
+    return 1.0e3  # a shape this cannot bound is never culled
+
+
+def _mesh_radius(path: str) -> float:
+    """Largest vertex distance (m, unscaled) from a Wavefront OBJ mesh's origin."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        vs = [line.split()[1:4] for line in fh if line.startswith("v ")]
+    return float(np.linalg.norm(np.asarray(vs, dtype=float), axis=1).max()) if vs else 1.0e3
+
+
 def render(p, cid: int, k: CameraIntrinsics, map_T_optical: np.ndarray, stamp: float,
-           rng: np.random.Generator | None, class_lut: np.ndarray, light_direction=None) -> RGBDFrame:
-    """Render one frame; ``rng`` None gives noise-free depth."""
+           rng: np.random.Generator | None, class_lut: np.ndarray, light_direction=None,
+           culler: LinkCuller | None = None) -> RGBDFrame:
+    """Render one frame; ``rng`` None gives noise-free depth; ``culler`` leaves out the links
+    of its body outside the view."""
+    out = raw_render(p, cid, k, map_T_optical, culler, light_direction)
+    return to_frame(out, k, map_T_optical, stamp, rng, class_lut)
+
+
+def raw_render(p, cid: int, k: CameraIntrinsics, map_T_optical: np.ndarray,
+               culler: LinkCuller | None = None, light_direction=None):
+    """``getCameraImage`` at the optical-frame pose: (width, height, rgba, depth buffer,
+    segmentation)."""
     kw = {}
     if light_direction is not None:
         kw["lightDirection"] = list(light_direction)
-    out = p.getCameraImage(
-        k.width, k.height, view_matrix(map_T_optical), projection_matrix(k),
-        renderer=p.ER_TINY_RENDERER, shadow=0, physicsClientId=cid, **kw,
-    )
+    hidden = culler.outside(k, map_T_optical) if culler is not None else []
+    if hidden:
+        culler.hide(hidden)
+    try:
+        return p.getCameraImage(
+            k.width, k.height, view_matrix(map_T_optical), projection_matrix(k),
+            renderer=p.ER_TINY_RENDERER, shadow=0, physicsClientId=cid, **kw,
+        )
+    finally:
+        if hidden:
+            culler.show(hidden)
+
+
+def to_frame(out, k: CameraIntrinsics, map_T_optical: np.ndarray, stamp: float,
+             rng: np.random.Generator | None, class_lut: np.ndarray) -> RGBDFrame:
+    """An :class:`RGBDFrame` from ``getCameraImage``'s (width, height, rgba, depth buffer,
+    segmentation) with depth noise from ``rng`` (None: noise-free) and the truth classes."""
     w, h = out[0], out[1]
     rgb = np.asarray(out[2], dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
     buf = np.asarray(out[3], dtype=np.float64).reshape(h, w)
@@ -100,9 +206,8 @@ def render(p, cid: int, k: CameraIntrinsics, map_T_optical: np.ndarray, stamp: f
     if rng is not None:
         z = z + rng.standard_normal(z.shape) * depth_sigma(z)
     z[(z < MIN_RANGE) | (z > MAX_RANGE) | (buf >= 1.0)] = 0.0
-    seg = np.asarray(out[4], dtype=np.int64).reshape(h, w)
-    idx = seg + 1
-    ok = (idx >= 0) & (idx < len(class_lut))
-    truth = np.where(ok, class_lut[np.where(ok, idx, 0)], 0).astype(np.uint8)
+    seg = np.asarray(out[4]).reshape(h, w)  # body id, -1 for the background
+    lut = np.append(class_lut, 0).astype(np.uint8)  # ids past the table (robot, terrain) -> 0
+    truth = lut[np.minimum(seg + 1, len(class_lut))]
     return RGBDFrame(rgb=rgb, depth=z.astype(np.float32), intrinsics=k, camera_pose=map_T_optical,
                      stamp=stamp, truth=truth, classes=SEMANTIC_CLASSES)

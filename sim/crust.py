@@ -45,7 +45,8 @@ class Crust:
         bodies: list[int] = []
         for k in range(0, len(pts), 512):  # batch in chunks
             chunk = pts[k : k + 512]
-            ids = p.createMultiBody(0, col, vis, chunk[0], batchPositions=chunk, physicsClientId=cid)
+            ids = p.createMultiBody(0, col, vis, chunk[0], batchPositions=chunk, useMaximalCoordinates=True,
+                                   physicsClientId=cid)
             bodies.extend(ids if isinstance(ids, (list, tuple)) else [ids])
         kw = {}
         if spec.stiffness is not None:

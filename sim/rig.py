@@ -35,6 +35,7 @@ import numpy as np
 
 from terraprobe.rig import ArmPhase, ArmStatus, GroundTruth, Rig
 from terraprobe.sim import camera as cam
+from terraprobe.sim.camera_stream import CameraStream
 from terraprobe.sim.arm import LEAN, STOW, ProbeArmFSM, tipping_limit
 from terraprobe.sim.crust import TAU as LOAD_TAU
 from terraprobe.sim.gait import GaitParams, TrotGait
@@ -112,6 +113,7 @@ class PybulletRig(Rig):
         self._arm = ProbeArmFSM(ARM_BASE_LEN, self._geom.max_extension, reach, mission.probing.f_hard,
                                 prm.press_factor, prm.hold_time)
         self._apply_arm()
+        self._culler = None if prm.gui else cam.LinkCuller(p, c, rid)
         self._leg_forces = [44.4] * 12
         self._kp = [prm.leg_kp] * 12
         self._kd = [1.0] * 12
@@ -138,6 +140,14 @@ class PybulletRig(Rig):
         self._t = 0.0
         self._fall = None
         self._samples.clear()
+        self._stream: CameraStream | None = None
+        if prm.camera_latency > 0:
+            removed = self.world.crust.removed if self.world.crust is not None else []
+            self._stream = CameraStream(p, c, rid, self.intrinsics, self._lut, self._depth_rng, self._culler,
+                                        removed, prm.camera_latency, fork=prm.camera_process and not prm.gui)
+            self._stream.capture(0.0, self.camera_pose())
+        self._capture_period = 1.0 / prm.camera_hz
+        self._next_capture = self._capture_period
         #: Human-readable caveats about this mission on this robot (also logged).
         self.caveats: list[str] = []
         f_hard = mission.probing.f_hard
@@ -159,8 +169,12 @@ class PybulletRig(Rig):
         n = int(self._pending / self._dt + 1e-6)
         self._pending = max(0.0, self._pending - n * self._dt)
         dec = self.params.control_decimation
+        stream = self._stream
         for _ in range(n):
             self._physics_step(control=self._steps % dec == 0)
+            if stream is not None and self._t >= self._next_capture - 1e-9:
+                stream.capture(self._t, self.camera_pose())
+                self._next_capture += self._capture_period
 
     def _physics_step(self, control: bool, record: bool = True) -> None:
         p, c, rid = self._p, self._cid, self._rid
@@ -196,6 +210,7 @@ class PybulletRig(Rig):
             self._check_fall()
 
     _shift_rate = np.zeros(2)
+    _stream = None
     _steps_offset = 0
     _state_cache: tuple[int, RobotState] | None = None
 
@@ -240,8 +255,8 @@ class PybulletRig(Rig):
     def _check_fall(self) -> None:
         p = self._p
         pos, orn = self._pose
-        R = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
-        tilt = math.acos(max(-1.0, min(1.0, R[2, 2])))
+        up_z = p.getMatrixFromQuaternion(orn)[8]  # R[2, 2]: the trunk's z axis, upwards
+        tilt = math.acos(max(-1.0, min(1.0, up_z)))
         height = pos[2] - self.world.surface_height(pos[0], pos[1])
         reason = None
         if self._trunk_contact:
@@ -377,14 +392,19 @@ class PybulletRig(Rig):
         return cam.intrinsics(self.params.camera_width, self.params.camera_height)
 
     def frame(self) -> RGBDFrame:
+        """With ``camera_latency`` > 0 the newest frame the camera captured (every
+        ``1 / camera_hz`` s) at least that long ago, stamped with its capture time and pose
+        (:mod:`terraprobe.sim.camera_stream`); with 0, a frame rendered now."""
+        if self._stream is not None:
+            return self._stream.frame(self._t)
         return cam.render(self._p, self._cid, self.intrinsics, self.camera_pose(), self._t,
-                          self._depth_rng, self._lut)
+                          self._depth_rng, self._lut, culler=self._culler)
 
     def render_view(self, eye_xyz, target_xyz, light_direction=None) -> RGBDFrame:
         """A frame from a camera at ``eye_xyz`` looking at ``target_xyz`` (map, m), same
         intrinsics, noise and truth as :meth:`frame` (for dataset generation)."""
         return cam.render(self._p, self._cid, self.intrinsics, cam.look_at(eye_xyz, target_xyz), self._t,
-                          self._depth_rng, self._lut, light_direction)
+                          self._depth_rng, self._lut, light_direction, culler=self._culler)
 
     # ------------------------------------------------------------------------------- arm
     def arm_probe(self, target: tuple[float, float]) -> None:
@@ -436,6 +456,8 @@ class PybulletRig(Rig):
     def close(self) -> None:
         if not self._closed:
             self._closed = True
+            if self._stream is not None:
+                self._stream.close()
             try:
                 self._p.disconnect(physicsClientId=self._cid)
             except Exception:  # already gone

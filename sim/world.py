@@ -90,7 +90,7 @@ def _box(p, cid, centre, half, rgba=None, orn=(0, 0, 0, 1), visual=True):
     if visual:
         vis = p.createVisualShape(p.GEOM_BOX, halfExtents=list(half), rgbaColor=list(rgba or (1, 1, 1, 1)),
                                   physicsClientId=cid)
-    return p.createMultiBody(0, col, vis, list(centre), list(orn), physicsClientId=cid)
+    return p.createMultiBody(0, col, vis, list(centre), list(orn), useMaximalCoordinates=True, physicsClientId=cid)
 
 
 def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: np.random.Generator) -> SimWorld:
@@ -278,6 +278,7 @@ def _rocks(p, cid, rel, rng, rgba) -> list[int]:
                 zc = top / 2
                 orn = p.getQuaternionFromEuler([0, 0, 0.4 * sb + 0.3])
             pts = [[float(x), float(y), zc] for x, y in zip(xs[sel], ys[sel])]
-            ids = p.createMultiBody(0, col, vis, pts[0], orn, batchPositions=pts, physicsClientId=cid)
+            ids = p.createMultiBody(0, col, vis, pts[0], orn, batchPositions=pts, useMaximalCoordinates=True,
+                                   physicsClientId=cid)
             bodies.extend(ids if isinstance(ids, (list, tuple)) else [ids])
     return bodies

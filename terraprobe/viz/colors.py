@@ -91,6 +91,10 @@ def _ramp_lut(levels: int = 256) -> np.ndarray:
 
 
 _RAMP_LUT = _ramp_lut()
+#: The ramp as opaque RGBA, plus one transparent entry (for NaN: the ramp's first colour,
+#: alpha 0) at the end.
+_RAMP_RGBA = np.concatenate([np.column_stack([_RAMP_LUT, np.full(len(_RAMP_LUT), 255, np.uint8)]),
+                             [[*_RAMP_LUT[0], 0]]]).astype(np.uint8)
 
 
 def colorize_scalar(
@@ -117,11 +121,9 @@ def colorize_scalar(
     s -= np.float32(vmin)
     s *= np.float32(scale)
     np.clip(s, 0.0, len(_RAMP_LUT) - 1, out=s)
-    idx = np.rint(s).astype(np.uint8)
-    out = np.empty(v.shape + (4,), dtype=np.uint8)
-    out[..., :3] = _RAMP_LUT[idx]
-    out[..., 3] = np.where(finite, np.uint8(255), np.uint8(0))
-    return out
+    idx = np.rint(s).astype(np.uint16)
+    idx[~finite] = len(_RAMP_LUT)  # the transparent entry
+    return _RAMP_RGBA[idx]
 
 
 def colorize_labels(ids: np.ndarray) -> np.ndarray:

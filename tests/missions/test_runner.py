@@ -112,7 +112,9 @@ def test_a_plugin_that_raises_aborts_the_mission_safely_and_is_named(tmp_path):
     report = runner.finish()
     assert report["outcome"] == "aborted"
     assert "segmenter 'flaky'" in report["reason"] and "model file corrupted" in report["reason"]
-    assert report["ticks"] == 3
+    # ticks 1 and 2 both get the frame captured at t = 0 (the camera's latency is 0.1 s, a tick
+    # 0.2 s) and the second is not segmented again: the third call comes on tick 4
+    assert report["ticks"] == 4
     assert runner.rig is not None
     saved = json.loads((tmp_path / "report.json").read_text())
     assert saved["outcome"] == "aborted"

@@ -1,0 +1,209 @@
+"""The camera on its own clock: frames captured at ``camera_hz`` and delivered ``latency`` later.
+
+A real RGB-D camera streams: it exposes at its own rate and its frame reaches the software some
+tens of milliseconds later, while the robot keeps walking. :class:`CameraStream` does the same
+in simulation. At every capture instant (multiples of ``1 / camera_hz`` s on the mission clock)
+the rig hands it a :class:`Snapshot` of what the picture depends on (robot base pose and joint
+angles, the crust tiles removed so far, the camera pose). :meth:`CameraStream.frame` returns the
+newest capture at least ``latency`` s old, stamped with its capture time and camera pose, so the
+mapper places it where it was taken.
+
+Rendering runs beside the physics: a process forked from the rig holds a copy of the world,
+poses the robot from each snapshot and renders it with TinyRenderer while the rig steps on
+(the second CPU core does the camera, as a camera's own hardware would). Depth noise and the
+truth classes are applied there too, in submission order, so the frames do not depend on timing:
+the forked renderer and the in-process one (used where ``fork`` is unavailable, or with the GUI)
+give identical frames for the same snapshots (tests/sim/test_camera_stream.py).
+
+The in-process renderer has to render every capture at its instant (the state it shows passes).
+The forked one renders a capture at once only while someone is asking for frames (when
+:meth:`~CameraStream.frame` was called since the previous capture), and any other capture when
+a later :meth:`~CameraStream.frame` asks for it, posing its copy of the world from the snapshot;
+a rig stepped for a long time without frames costs no renders.
+"""
+
+from __future__ import annotations
+
+import mmap
+import multiprocessing as mp
+import traceback
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from terraprobe.sim import camera as cam
+from terraprobe.types import SEMANTIC_CLASSES, CameraIntrinsics, RGBDFrame
+
+SLOTS = 4  # renders in flight at most
+KEEP = 8  # snapshots kept
+
+
+@dataclass
+class Snapshot:
+    """What a frame captured at ``stamp`` (s) depends on."""
+
+    stamp: float
+    pose: np.ndarray  # map <- optical (4x4)
+    base: tuple  # (position, orientation quaternion) of the robot's base
+    joints: tuple  # positions (rad, m) of the robot's movable joints
+    removed: int  # crust tiles removed so far
+    sent: bool = False
+    frame: RGBDFrame | None = None
+
+
+class CameraStream:
+    """Captures on the camera clock, renders beside the physics, delivers after the latency."""
+
+    def __init__(self, p, cid: int, body: int, k: CameraIntrinsics, lut: np.ndarray,
+                 rng: np.random.Generator | None, culler: cam.LinkCuller | None, removed: list[int],
+                 latency: float, fork: bool) -> None:
+        self._p, self._cid, self._body, self._k = p, cid, body, k
+        self._lut, self._rng, self._culler = lut, rng, culler
+        self._removed = removed  # the crust's list of removed tile ids (grows)
+        self.latency = float(latency)
+        self._joints = [j for j in range(p.getNumJoints(body, physicsClientId=cid))
+                        if p.getJointInfo(body, j, physicsClientId=cid)[2] != p.JOINT_FIXED]
+        self._fork = bool(fork) and "fork" in mp.get_all_start_methods()
+        self._renderer: _ForkedRenderer | None = None
+        self._snaps: deque[Snapshot] = deque(maxlen=KEEP)
+        self._inflight: deque[Snapshot] = deque()
+        self._asked = False  # frame() called since the previous capture
+
+    @property
+    def forked(self) -> bool:
+        """Whether frames are rendered in a forked process."""
+        return self._fork
+
+    def capture(self, stamp: float, pose: np.ndarray) -> None:
+        """A capture instant: snapshot the live state; render it if frames are being asked for."""
+        p, c, b = self._p, self._cid, self._body
+        base = p.getBasePositionAndOrientation(b, physicsClientId=c)
+        joints = tuple(s[0] for s in p.getJointStates(b, self._joints, physicsClientId=c))
+        snap = Snapshot(float(stamp), pose, base, joints, len(self._removed))
+        self._snaps.append(snap)
+        if self._asked or not self._fork:
+            self._asked = False
+            self._send(snap)
+
+    def frame(self, now: float) -> RGBDFrame:
+        """The newest frame captured at least ``latency`` s before ``now`` (s); the oldest
+        snapshot when none is that old yet (the mission's first frame)."""
+        self._asked = True
+        due = [s for s in self._snaps if s.stamp <= now - self.latency + 1e-9]
+        target = due[-1] if due else self._snaps[0]
+        if not target.sent:  # forked only: the copy of the world is posed from the snapshot
+            for s in self._snaps:  # in capture order, so the noise is drawn in that order
+                if not s.sent and s.stamp >= target.stamp:
+                    self._send(s)
+        while target.frame is None:
+            self._collect()
+        return target.frame
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # ---------------------------------------------------------------------------------------
+    def _send(self, snap: Snapshot) -> None:
+        snap.sent = True
+        if not self._fork:
+            out = cam.raw_render(self._p, self._cid, self._k, snap.pose, self._culler)
+            snap.frame = cam.to_frame(out, self._k, snap.pose, snap.stamp, self._rng, self._lut)
+            return
+        if self._renderer is None:
+            self._renderer = _ForkedRenderer(self._p, self._cid, self._body, self._joints, self._k, self._culler,
+                                             self._rng, self._lut, len(self._removed))
+        while len(self._inflight) >= SLOTS:
+            self._collect()
+        self._renderer.submit(snap, self._removed)
+        self._inflight.append(snap)
+
+    def _collect(self) -> None:
+        """Wait for the oldest render in flight."""
+        snap = self._inflight.popleft()
+        rgb, depth, truth = self._renderer.result()
+        snap.frame = RGBDFrame(rgb=rgb, depth=depth, intrinsics=self._k, camera_pose=snap.pose, stamp=snap.stamp,
+                               truth=truth, classes=SEMANTIC_CLASSES)
+
+
+class _ForkedRenderer:
+    """A forked copy of the world that renders snapshots and adds their depth noise (its copy of
+    the noise generator draws in submission order, as the in-process renderer would); the
+    frames' arrays come back through shared memory, in submission order."""
+
+    def __init__(self, p, cid: int, body: int, joints: list[int], k: CameraIntrinsics,
+                 culler: cam.LinkCuller | None, rng: np.random.Generator | None, lut: np.ndarray,
+                 removed: int) -> None:
+        self._k = k
+        self._bytes = k.width * k.height * 8  # rgb u8 x 3 + depth f32 + truth u8
+        self._buf = mmap.mmap(-1, SLOTS * self._bytes)
+        self._slot = 0
+        self._sent_removed = removed
+        ctx = mp.get_context("fork")
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_serve, name="terraprobe-camera", daemon=True,
+                                 args=(child, p, cid, body, joints, k, culler, rng, lut, self._buf, self._bytes))
+        self._proc.start()
+        child.close()
+
+    def submit(self, snap: Snapshot, removed: list[int]) -> None:
+        gone = removed[self._sent_removed:snap.removed]
+        self._sent_removed = max(self._sent_removed, snap.removed)
+        self._conn.send((self._slot, snap.base, snap.joints, gone, snap.pose, snap.stamp))
+        self._slot = (self._slot + 1) % SLOTS
+
+    def result(self):
+        try:
+            status, payload = self._conn.recv()
+        except EOFError:
+            raise RuntimeError("the camera process ended unexpectedly") from None
+        if status != "ok":
+            raise RuntimeError(f"the camera process failed:\n{payload}")
+        return tuple(a.copy() for a in _slot_arrays(self._buf, payload, self._k, self._bytes))
+
+    def close(self) -> None:
+        try:
+            self._conn.send(None)
+        except (OSError, ValueError):
+            pass
+        self._proc.join(timeout=2.0)
+        if self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join(timeout=2.0)
+        self._conn.close()
+
+
+def _slot_arrays(buf, slot: int, k: CameraIntrinsics, nbytes: int):
+    """(rgb, depth (m), truth) views of one shared-memory slot."""
+    n = k.width * k.height
+    base = slot * nbytes
+    rgb = np.frombuffer(buf, np.uint8, 3 * n, base).reshape(k.height, k.width, 3)
+    depth = np.frombuffer(buf, np.float32, n, base + 4 * n).reshape(k.height, k.width)
+    truth = np.frombuffer(buf, np.uint8, n, base + 3 * n).reshape(k.height, k.width)
+    return rgb, depth, truth
+
+
+def _serve(conn, p, cid, body, joints, k, culler, rng, lut, buf, nbytes) -> None:  # pragma: no cover - child
+    """The camera process: pose the robot from each snapshot, render, write the slot."""
+    while True:
+        try:
+            msg = conn.recv()
+        except EOFError:
+            return
+        if msg is None:
+            return
+        slot, (pos, orn), qs, gone, pose, stamp = msg
+        try:
+            for b in gone:
+                p.removeBody(b, physicsClientId=cid)
+            p.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=cid)
+            for j, q in zip(joints, qs):
+                p.resetJointState(body, j, q, physicsClientId=cid)
+            f = cam.to_frame(cam.raw_render(p, cid, k, pose, culler), k, pose, stamp, rng, lut)
+            rgb, depth, truth = _slot_arrays(buf, slot, k, nbytes)
+            rgb[:], depth[:], truth[:] = f.rgb, f.depth, f.truth
+            conn.send(("ok", slot))
+        except Exception:
+            conn.send(("error", traceback.format_exc()))
