@@ -83,14 +83,15 @@ class MissionBehaviour(py_trees.behaviour.Behaviour):
 
     def current_region(self) -> int | None:
         """The blackboard's ``region`` under its current id (regions merge as they grow); falls
-        back to the region under the probe target; None when it is gone."""
+        back to the region under the probe target (a behaviour that reads or writes it: a region
+        re-seen from a new angle can come back under a new id); None when it is gone."""
         regions = self.services.mapper.regions
         rid = self.get("region")
         if rid is not None:
             resolved = regions.resolve(rid)
             if resolved is not None:
                 return resolved
-        target = self.get("target") if "target" in self.reads else None
+        target = self.get("target") if "target" in self.reads + self.writes else None
         if target is not None:
             found = int(regions.at(target.point))
             return found or None

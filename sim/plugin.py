@@ -21,7 +21,7 @@ class PybulletRigFactory:
         camera_pitch_deg: float = Field(30.0, ge=0.0, le=90.0)  # deg below the trunk's x axis
         physics_hz: float = Field(240.0, ge=100.0, le=2000.0)  # Hz
         control_decimation: int = Field(2, ge=1, le=10)  # physics steps per gait/arm update
-        solver_iterations: int = Field(50, ge=5, le=500)
+        solver_iterations: int = Field(25, ge=5, le=500)
         leg_kp: float = Field(0.3, gt=0.0, le=2.0)  # pybullet positionGain of the leg motors
         depth_noise: bool = True  # D435 depth noise on the camera
         camera_hz: float = Field(5.0, gt=0.0, le=60.0)  # Hz, the camera's own frame rate

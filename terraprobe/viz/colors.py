@@ -73,7 +73,14 @@ def colorize_traversability(traversability: np.ndarray, lethal_below: float = 0.
     (or after) for a y-up picture.
     """
     lut = np.array([c for _, c in TRAVERSABILITY_LEGEND], dtype=np.uint8)
-    return lut[classify_traversability(traversability, lethal_below)]
+    return lut.take(classify_traversability(traversability, lethal_below), axis=0)
+
+
+def _gather_rgba(lut: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``lut[idx]`` for an ``(n, 4)`` uint8 table, one 4-byte word per cell (numpy's fancy
+    indexing of a 2-D table is ~10x slower than ``take`` on a flat one)."""
+    words = np.ascontiguousarray(lut, dtype=np.uint8).view(np.uint32).ravel()
+    return words.take(idx).view(np.uint8).reshape(idx.shape + (4,))
 
 
 def grid_to_image(layer: np.ndarray) -> np.ndarray:
@@ -110,7 +117,8 @@ def colorize_scalar(
     finite = np.isfinite(v)
     if vmin is None or vmax is None:
         if finite.any():
-            lo, hi = float(np.min(v[finite])), float(np.max(v[finite]))
+            w = np.where(finite, v, np.float32(np.nan))  # +-inf out of the range too
+            lo, hi = float(np.nanmin(w)), float(np.nanmax(w))
         else:
             lo, hi = 0.0, 1.0
         vmin = lo if vmin is None else vmin
@@ -123,7 +131,7 @@ def colorize_scalar(
     np.clip(s, 0.0, len(_RAMP_LUT) - 1, out=s)
     idx = np.rint(s).astype(np.uint16)
     idx[~finite] = len(_RAMP_LUT)  # the transparent entry
-    return _RAMP_RGBA[idx]
+    return _gather_rgba(_RAMP_RGBA, idx)
 
 
 def colorize_labels(ids: np.ndarray) -> np.ndarray:
@@ -132,8 +140,8 @@ def colorize_labels(ids: np.ndarray) -> np.ndarray:
     v = np.asarray(ids, dtype=np.float64)
     ok = np.isfinite(v) & (v != 0)
     idx = np.where(ok, np.abs(v), 0).astype(np.int64) % len(_PALETTE)
-    out = np.zeros(v.shape + (4,), dtype=np.uint8)
-    out[..., :3] = _PALETTE[idx]
+    out = np.empty(v.shape + (4,), dtype=np.uint8)
+    out[..., :3] = _PALETTE.take(idx, axis=0)
     out[..., 3] = np.where(ok, 255, 0)
     return out
 
