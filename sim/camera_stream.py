@@ -35,7 +35,7 @@ import numpy as np
 from terraprobe.sim import camera as cam
 from terraprobe.types import SEMANTIC_CLASSES, CameraIntrinsics, RGBDFrame
 
-SLOTS = 4  # renders in flight at most
+SLOTS = 4  # renders in flight per process at most
 KEEP = 8  # snapshots kept
 
 
@@ -48,6 +48,7 @@ class Snapshot:
     base: tuple  # (position, orientation quaternion) of the robot's base
     joints: tuple  # positions (rad, m) of the robot's movable joints
     removed: int  # crust tiles removed so far
+    index: int  # capture number (0 at t = 0): the key of its depth noise
     sent: bool = False
     frame: RGBDFrame | None = None
 
@@ -56,33 +57,38 @@ class CameraStream:
     """Captures on the camera clock, renders beside the physics, delivers after the latency."""
 
     def __init__(self, p, cid: int, body: int, k: CameraIntrinsics, lut: np.ndarray,
-                 rng: np.random.Generator | None, culler: cam.LinkCuller | None, removed: list[int],
-                 latency: float, fork: bool) -> None:
+                 noise: np.random.SeedSequence | None, culler: cam.LinkCuller | None, removed: list[int],
+                 latency: float, processes: int) -> None:
+        """``noise``: the seed of the depth noise (None: noise-free); ``processes``: forked
+        renderers taking the captures in turn (0: render in this process)."""
         self._p, self._cid, self._body, self._k = p, cid, body, k
-        self._lut, self._rng, self._culler = lut, rng, culler
+        self._lut, self._noise, self._culler = lut, noise, culler
         self._removed = removed  # the crust's list of removed tile ids (grows)
         self.latency = float(latency)
         self._joints = [j for j in range(p.getNumJoints(body, physicsClientId=cid))
                         if p.getJointInfo(body, j, physicsClientId=cid)[2] != p.JOINT_FIXED]
-        self._fork = bool(fork) and "fork" in mp.get_all_start_methods()
-        self._renderer: _ForkedRenderer | None = None
+        self._processes = int(processes) if "fork" in mp.get_all_start_methods() else 0
+        self._renderers: list[_ForkedRenderer] = []
+        self._turn = 0
         self._snaps: deque[Snapshot] = deque(maxlen=KEEP)
-        self._inflight: deque[Snapshot] = deque()
+        self._inflight: deque[tuple[Snapshot, _ForkedRenderer]] = deque()
         self._asked = False  # frame() called since the previous capture
+        self._captures = 0
 
     @property
-    def forked(self) -> bool:
-        """Whether frames are rendered in a forked process."""
-        return self._fork
+    def processes(self) -> int:
+        """How many forked processes render (0: frames are rendered in this one)."""
+        return self._processes
 
     def capture(self, stamp: float, pose: np.ndarray) -> None:
         """A capture instant: snapshot the live state; render it if frames are being asked for."""
         p, c, b = self._p, self._cid, self._body
         base = p.getBasePositionAndOrientation(b, physicsClientId=c)
         joints = tuple(s[0] for s in p.getJointStates(b, self._joints, physicsClientId=c))
-        snap = Snapshot(float(stamp), pose, base, joints, len(self._removed))
+        snap = Snapshot(float(stamp), pose, base, joints, len(self._removed), self._captures)
+        self._captures += 1
         self._snaps.append(snap)
-        if self._asked or not self._fork:
+        if self._asked or not self._processes:
             self._asked = False
             self._send(snap)
 
@@ -92,8 +98,8 @@ class CameraStream:
         self._asked = True
         due = [s for s in self._snaps if s.stamp <= now - self.latency + 1e-9]
         target = due[-1] if due else self._snaps[0]
-        if not target.sent:  # forked only: the copy of the world is posed from the snapshot
-            for s in self._snaps:  # in capture order, so the noise is drawn in that order
+        if not target.sent:  # forked only: a copy of the world is posed from the snapshot
+            for s in self._snaps:
                 if not s.sent and s.stamp >= target.stamp:
                     self._send(s)
         while target.frame is None:
@@ -101,40 +107,52 @@ class CameraStream:
         return target.frame
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for renderer in self._renderers:
+            renderer.close()
+        self._renderers = []
 
     # ---------------------------------------------------------------------------------------
     def _send(self, snap: Snapshot) -> None:
         snap.sent = True
-        if not self._fork:
+        if not self._processes:
             out = cam.raw_render(self._p, self._cid, self._k, snap.pose, self._culler)
-            snap.frame = cam.to_frame(out, self._k, snap.pose, snap.stamp, self._rng, self._lut)
+            snap.frame = cam.to_frame(out, self._k, snap.pose, snap.stamp, noise_rng(self._noise, snap.index),
+                                      self._lut)
             return
-        if self._renderer is None:
-            self._renderer = _ForkedRenderer(self._p, self._cid, self._body, self._joints, self._k, self._culler,
-                                             self._rng, self._lut, len(self._removed))
-        while len(self._inflight) >= SLOTS:
+        if not self._renderers:  # forked at the first render, with the world as it is by then
+            self._renderers = [_ForkedRenderer(self._p, self._cid, self._body, self._joints, self._k, self._culler,
+                                               self._noise, self._lut, len(self._removed))
+                               for _ in range(self._processes)]
+        renderer = self._renderers[self._turn]
+        self._turn = (self._turn + 1) % len(self._renderers)
+        while sum(r is renderer for _, r in self._inflight) >= SLOTS:
             self._collect()
-        self._renderer.submit(snap, self._removed)
-        self._inflight.append(snap)
+        renderer.submit(snap, self._removed)
+        self._inflight.append((snap, renderer))
 
     def _collect(self) -> None:
         """Wait for the oldest render in flight."""
-        snap = self._inflight.popleft()
-        rgb, depth, truth = self._renderer.result()
+        snap, renderer = self._inflight.popleft()
+        rgb, depth, truth = renderer.result()
         snap.frame = RGBDFrame(rgb=rgb, depth=depth, intrinsics=self._k, camera_pose=snap.pose, stamp=snap.stamp,
                                truth=truth, classes=SEMANTIC_CLASSES)
 
 
+def noise_rng(noise: np.random.SeedSequence | None, index: int) -> np.random.Generator | None:
+    """The depth-noise generator of capture ``index``: a function of the seed and the index
+    alone, so a frame's noise does not depend on which process rendered it or on what else was
+    rendered before."""
+    if noise is None:
+        return None
+    return np.random.default_rng(np.random.SeedSequence(noise.entropy, spawn_key=(*noise.spawn_key, index)))
+
+
 class _ForkedRenderer:
-    """A forked copy of the world that renders snapshots and adds their depth noise (its copy of
-    the noise generator draws in submission order, as the in-process renderer would); the
-    frames' arrays come back through shared memory, in submission order."""
+    """A forked copy of the world that renders snapshots with their depth noise and truth
+    classes; the frames' arrays come back through shared memory, in submission order."""
 
     def __init__(self, p, cid: int, body: int, joints: list[int], k: CameraIntrinsics,
-                 culler: cam.LinkCuller | None, rng: np.random.Generator | None, lut: np.ndarray,
+                 culler: cam.LinkCuller | None, noise: np.random.SeedSequence | None, lut: np.ndarray,
                  removed: int) -> None:
         self._k = k
         self._bytes = k.width * k.height * 8  # rgb u8 x 3 + depth f32 + truth u8
@@ -144,14 +162,14 @@ class _ForkedRenderer:
         ctx = mp.get_context("fork")
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(target=_serve, name="terraprobe-camera", daemon=True,
-                                 args=(child, p, cid, body, joints, k, culler, rng, lut, self._buf, self._bytes))
+                                 args=(child, p, cid, body, joints, k, culler, noise, lut, self._buf, self._bytes))
         self._proc.start()
         child.close()
 
     def submit(self, snap: Snapshot, removed: list[int]) -> None:
         gone = removed[self._sent_removed:snap.removed]
         self._sent_removed = max(self._sent_removed, snap.removed)
-        self._conn.send((self._slot, snap.base, snap.joints, gone, snap.pose, snap.stamp))
+        self._conn.send((self._slot, snap.base, snap.joints, gone, snap.pose, snap.stamp, snap.index))
         self._slot = (self._slot + 1) % SLOTS
 
     def result(self):
@@ -185,7 +203,7 @@ def _slot_arrays(buf, slot: int, k: CameraIntrinsics, nbytes: int):
     return rgb, depth, truth
 
 
-def _serve(conn, p, cid, body, joints, k, culler, rng, lut, buf, nbytes) -> None:  # pragma: no cover - child
+def _serve(conn, p, cid, body, joints, k, culler, noise, lut, buf, nbytes) -> None:  # pragma: no cover - child
     """The camera process: pose the robot from each snapshot, render, write the slot."""
     while True:
         try:
@@ -194,14 +212,14 @@ def _serve(conn, p, cid, body, joints, k, culler, rng, lut, buf, nbytes) -> None
             return
         if msg is None:
             return
-        slot, (pos, orn), qs, gone, pose, stamp = msg
+        slot, (pos, orn), qs, gone, pose, stamp, index = msg
         try:
             for b in gone:
                 p.removeBody(b, physicsClientId=cid)
             p.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=cid)
             for j, q in zip(joints, qs):
                 p.resetJointState(body, j, q, physicsClientId=cid)
-            f = cam.to_frame(cam.raw_render(p, cid, k, pose, culler), k, pose, stamp, rng, lut)
+            f = cam.to_frame(cam.raw_render(p, cid, k, pose, culler), k, pose, stamp, noise_rng(noise, index), lut)
             rgb, depth, truth = _slot_arrays(buf, slot, k, nbytes)
             rgb[:], depth[:], truth[:] = f.rgb, f.depth, f.truth
             conn.send(("ok", slot))

@@ -70,6 +70,7 @@ class PybulletRig(Rig):
         ss = np.random.SeedSequence(int(seed))
         world_ss, depth_ss, force_ss = ss.spawn(3)
         self._depth_rng = np.random.default_rng(depth_ss) if prm.depth_noise else None
+        stream_noise = depth_ss.spawn(1)[0] if prm.depth_noise else None  # keyed by capture number
         self._force_rng = np.random.default_rng(force_ss)
         self._dt = 1.0 / prm.physics_hz
         p.setGravity(0, 0, -9.81, physicsClientId=c)
@@ -127,7 +128,7 @@ class PybulletRig(Rig):
         self._shift_goal = np.zeros(2)
         self._samples: deque[ForceSample] = deque(maxlen=int(SAMPLE_BUFFER_S * prm.physics_hz))
         self._tip_force = 0.0
-        self._foot_lp = np.zeros(4)
+        self._foot_lp = [0.0, 0.0, 0.0, 0.0]  # N, per foot (plain floats: this runs every step)
         self._peak_foot = 0.0
         self._fall: Fall | None = None
         self._closed = False
@@ -143,8 +144,8 @@ class PybulletRig(Rig):
         self._stream: CameraStream | None = None
         if prm.camera_latency > 0:
             removed = self.world.crust.removed if self.world.crust is not None else []
-            self._stream = CameraStream(p, c, rid, self.intrinsics, self._lut, self._depth_rng, self._culler,
-                                        removed, prm.camera_latency, fork=prm.camera_process and not prm.gui)
+            self._stream = CameraStream(p, c, rid, self.intrinsics, self._lut, stream_noise, self._culler, removed,
+                                        prm.camera_latency, 0 if prm.gui else prm.camera_processes)
             self._stream.capture(0.0, self.camera_pose())
         self._capture_period = 1.0 / prm.camera_hz
         self._next_capture = self._capture_period
@@ -248,9 +249,9 @@ class PybulletRig(Rig):
         if crust is not None and (tiles or crust.loads):
             crust.update(tiles, self._dt)
         a = min(1.0, self._dt / LOAD_TAU)
-        self._foot_lp += a * (np.asarray(feet) - self._foot_lp)
+        lp = self._foot_lp = [v + a * (f - v) for v, f in zip(self._foot_lp, feet)]
         if self._gait.blend > 0.99 and self._fall is None:
-            self._peak_foot = max(self._peak_foot, float(self._foot_lp.max()))
+            self._peak_foot = max(self._peak_foot, *lp)
 
     def _check_fall(self) -> None:
         p = self._p

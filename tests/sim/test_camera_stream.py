@@ -80,8 +80,8 @@ def _probe_run(**params):
 
 
 def test_the_forked_renderer_shows_what_an_in_process_render_shows():
-    forked, pressed, removed = _probe_run(camera_latency=0.1, camera_process=True)
-    local, _, removed_local = _probe_run(camera_latency=0.1, camera_process=False)
+    forked, pressed, removed = _probe_run(camera_latency=0.1, camera_processes=2)
+    local, _, removed_local = _probe_run(camera_latency=0.1, camera_processes=0)
     now, _, _ = _probe_run(camera_latency=0.0)  # rendered at the capture instants themselves
     assert pressed and removed > 0 and removed_local == removed  # the probe broke tiles in view
     assert len(forked) == len(local) == len(now)
@@ -98,18 +98,26 @@ def test_the_forked_renderer_shows_what_an_in_process_render_shows():
     assert matched >= len(forked) - 3  # all but the first frames and the pause before the probe
 
 
-def test_streams_are_deterministic_with_noise():
-    def run():
-        rig = make_rig(mission(), seed=3)
+def test_depth_noise_is_keyed_by_capture_not_by_process():
+    def run(processes, noise=True):
+        rig = make_rig(mission(), seed=3, camera_processes=processes, depth_noise=noise)
         try:
             rig.set_velocity(0.4, 0.0)
             out = []
             for _ in range(4):
                 rig.step(0.2)
-                out.append(rig.frame().depth.copy())
+                out.append(rig.frame().depth.astype(np.float64))
             return out
         finally:
             rig.close()
 
-    for a, b in zip(run(), run()):
+    one, two, local, clean = run(1), run(2), run(0), run(2, noise=False)
+    for a, b, c in zip(one, two, local):
         np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(a, c)
+    # the two renderers take the captures in turn, yet no two frames share a noise pattern
+    valid = [(d > 0) & (c > 0) for d, c in zip(two, clean)]
+    both = valid[1] & valid[2]
+    noise = [d - c for d, c in zip(two, clean)]
+    assert both.sum() > 10_000
+    assert np.mean(noise[1][both] == noise[2][both]) < 0.01
