@@ -42,6 +42,8 @@ def _rig(**params):
 
 def _walk(rig, sim_s: float, camera: bool) -> float:
     rig.set_velocity(0.4, 0.0)
+    if camera:
+        rig.frame()  # the camera starts (its renderers fork) outside the timed walk
     t0 = time.perf_counter()
     for _ in range(int(round(sim_s / 0.2))):
         rig.step(0.2)

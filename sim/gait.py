@@ -12,6 +12,7 @@ stands on four feet.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,26 +57,31 @@ class TrotGait:
         self.blend = min(1.0, self.blend + step) if want else max(0.0, self.blend - step)
         if self.blend > 0.0:
             self.phase = (self.phase + dt / p.period) % 1.0
-        phases = (self.phase + PHASE_OFFSET) % 1.0
         beta = p.duty
         t_stance = p.period * beta
-        # per-foot planar velocity of the ground under the foot (base frame)
-        vx = forward - yaw_rate * HIP_XY[:, 1]
-        vy = yaw_rate * HIP_XY[:, 0]
-        sx = vx * t_stance * self.blend  # stride length in x (m)
-        sy = vy * t_stance * self.blend
-        stance = phases < beta
-        s = np.where(stance, phases / beta, (phases - beta) / (1.0 - beta))  # progress in the part
-        # stance: +s/2 -> -s/2 linearly; swing: -s/2 -> +s/2 on a cosine profile
-        frac = np.where(stance, 0.5 - s, -0.5 * np.cos(np.pi * s))
-        x = sx * frac
-        y = THIGH_OFFSET + sy * frac
-        lift = np.where(stance, 0.0, p.lift * self.blend * np.sin(np.pi * s))
-        # level the trunk: a leg under the low side gets longer
-        level = p.level_gain * (HIP_XY[:, 0] * np.sin(pitch) - HIP_XY[:, 1] * np.sin(roll))
-        z = -p.height + lift - level
-        if shift is not None:
-            x = x - shift[0]
-            y = y - shift[1]
-        feet = np.stack([x, y, z], axis=1)
-        return leg_ik(feet).reshape(-1)
+        sin_pitch, sin_roll = math.sin(pitch), math.sin(roll)
+        q: list[float] = []
+        for (hx, hy), offset, phase_offset in _LEGS:
+            phase = (self.phase + phase_offset) % 1.0
+            # planar velocity of the ground under the foot (base frame) -> stride (m)
+            sx = (forward - yaw_rate * hy) * t_stance * self.blend
+            sy = yaw_rate * hx * t_stance * self.blend
+            if phase < beta:  # stance: +s/2 -> -s/2 linearly
+                frac, lift = 0.5 - phase / beta, 0.0
+            else:  # swing: -s/2 -> +s/2 on a cosine profile, raised on a sine arc
+                s = (phase - beta) / (1.0 - beta)
+                frac = -0.5 * math.cos(math.pi * s)
+                lift = p.lift * self.blend * math.sin(math.pi * s)
+            x = sx * frac
+            y = offset + sy * frac
+            level = p.level_gain * (hx * sin_pitch - hy * sin_roll)  # a leg under the low side gets longer
+            z = -p.height + lift - level
+            if shift is not None:
+                x = x - shift[0]
+                y = y - shift[1]
+            q.extend(leg_ik(x, y, z, offset))
+        return np.array(q)
+
+
+#: Per leg (FR, FL, RR, RL): hip position (m), thigh offset (m), phase offset, as plain floats.
+_LEGS = [((float(h[0]), float(h[1])), float(o), float(f)) for h, o, f in zip(HIP_XY, THIGH_OFFSET, PHASE_OFFSET)]

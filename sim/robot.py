@@ -19,6 +19,7 @@ turn about y; the thigh sits 0.083 m out from the abduction axis.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import tempfile
@@ -140,19 +141,23 @@ def write_urdf(geom: ArmGeometry, directory: str | None = None) -> str:
     return path
 
 
-def leg_ik(feet: np.ndarray) -> np.ndarray:
-    """Joint angles (4, 3) [abduction, thigh, calf] (rad) placing each foot centre at ``feet``
-    (4, 3), given in the trunk frame relative to each leg's hip joint (m)."""
-    x, y, z = feet[:, 0], feet[:, 1], feet[:, 2]
-    off = THIGH_OFFSET
-    r2 = np.maximum(y * y + z * z - off * off, 1e-6)
-    L = np.sqrt(r2)
-    q1 = np.arctan2(z, y) - np.arctan2(-L, off)
+def leg_ik(x: float, y: float, z: float, offset: float) -> tuple[float, float, float]:
+    """Joint angles [abduction, thigh, calf] (rad) placing one foot centre at (x, y, z), in the
+    trunk frame relative to its hip joint (m); ``offset`` is the leg's signed thigh offset (m).
+
+    Plain floats: the gait calls this four times every control step. ``arctan2`` and ``arccos``
+    are numpy's, whose results differ from :mod:`math`'s in the last bit, so the trajectories
+    stay those of the vectorised solver this replaced."""
+    r2 = max(y * y + z * z - offset * offset, 1e-6)
+    L = math.sqrt(r2)
+    q1 = _atan2(z, y) - _atan2(-L, offset)
     q1 = (q1 + np.pi) % (2 * np.pi) - np.pi
     l1, l2 = THIGH_LEN, CALF_LEN
-    d2 = np.clip(x * x + r2, (0.05) ** 2, (l1 + l2 - 1e-3) ** 2)
-    c3 = np.clip((d2 - l1 * l1 - l2 * l2) / (2 * l1 * l2), -1.0, 1.0)
-    q3 = -np.arccos(c3)
-    u = -x
-    q2 = np.arctan2(u, L) - np.arctan2(l2 * np.sin(q3), l1 + l2 * np.cos(q3))
-    return np.stack([q1, q2, q3], axis=1)
+    d2 = min(max(x * x + r2, 0.05 ** 2), (l1 + l2 - 1e-3) ** 2)
+    c3 = min(max((d2 - l1 * l1 - l2 * l2) / (2 * l1 * l2), -1.0), 1.0)
+    q3 = -_acos(c3)
+    q2 = _atan2(-x, L) - _atan2(l2 * math.sin(q3), l1 + l2 * math.cos(q3))
+    return float(q1), float(q2), float(q3)
+
+
+_atan2, _acos = np.arctan2, np.arccos

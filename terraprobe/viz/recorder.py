@@ -264,7 +264,7 @@ class RerunRecorder:
             return
         rr, s = self._rr, self._stream
         rgb = np.ascontiguousarray(frame.rgb, dtype=np.uint8)
-        img = rr.Image(rgb)
+        img = rr.Image(rgb, color_model="RGB")
         if self.jpeg_quality is not None:
             img = img.compress(jpeg_quality=int(self.jpeg_quality))
         s.log("camera/rgb", img)
@@ -326,7 +326,8 @@ class RerunRecorder:
                 lo_hi = LAYER_RANGES.get(name)
                 pic = colorize_scalar(a, *(lo_hi or (None, None)))
             pic = np.ascontiguousarray(grid_to_image(pic))
-            s.log(map_entity(name), rr.Image(pic))
+            # naming the colour model spares rerun guessing it (~0.1 ms an image)
+            s.log(map_entity(name), rr.Image(pic, color_model="RGBA" if pic.shape[-1] == 4 else "RGB"))
             if name == "traversability":
                 h, w = pic.shape[:2]
                 s.log("world/map", rr.GridMap(

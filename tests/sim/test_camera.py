@@ -143,3 +143,41 @@ def test_ground_and_crust_under_plants_are_not_drawn_and_the_picture_is_the_same
         assert np.array_equal(f0.rgb, f1.rgb)
         assert np.array_equal(f0.depth, f1.depth)
         assert np.array_equal(f0.truth, f1.truth)
+
+
+def test_links_outside_the_view_are_left_out_and_the_picture_is_the_same():
+    from terraprobe.rig import ArmPhase
+    from terraprobe.sim import camera as cam
+
+    rig = make_rig(mission(), depth_noise=False, camera_latency=0.0)
+    culler = rig._culler
+    k = rig.intrinsics
+    hidden_counts, arm_seen = [], False
+    try:
+        def compare():
+            nonlocal arm_seen
+            pose = rig.camera_pose()
+            hidden = culler.outside(k, pose)
+            hidden_counts.append(len(hidden))
+            culled = cam.raw_render(rig._p, rig._cid, k, pose, culler)
+            full = cam.raw_render(rig._p, rig._cid, k, pose, None)
+            for a, b in zip(culled[2:], full[2:]):
+                np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+            arm_seen |= bool(np.any(np.asarray(full[4]) == rig._rid))  # the robot shows
+
+        rig.set_velocity(0.4, 0.0)
+        for _ in range(5):
+            rig.step(0.2)
+            compare()
+        rig.stop()
+        rig.step(0.4)
+        rig.arm_probe((rig.state().pose.x + 0.6, rig.state().pose.y))
+        for _ in range(12):
+            rig.step(0.2)
+            compare()
+            if rig.arm_status().phase is ArmPhase.HOLDING and rig.arm_status().detail == "hold complete":
+                rig.arm_retract()
+    finally:
+        rig.close()
+    assert min(hidden_counts) >= 10  # most of the legs are behind or below the camera
+    assert arm_seen  # the pressing arm is in the picture, and it was drawn
