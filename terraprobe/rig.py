@@ -63,7 +63,9 @@ class Rig(ABC):
 
     @abstractmethod
     def frame(self) -> RGBDFrame:
-        """Capture an RGB-D frame now."""
+        """The newest RGB-D frame. Its ``stamp`` and ``camera_pose`` are those of its capture,
+        which may lie before :attr:`time` (a camera delivers frames with some latency); asked
+        again before a newer frame arrives, a rig may return the same frame."""
 
     @abstractmethod
     def set_velocity(self, forward: float, yaw_rate: float) -> None:
