@@ -9,7 +9,8 @@ ticks. ``tick_overhead_live_ms``: the same subtraction on the live ticks themsel
 rendering, mapping and physics run between and inside them and leave the CPU caches cold (a
 trivial ten-node py_trees tree costs ~0.05 ms warm and ~0.25 ms right after such work).
 ``mission_rtf``: simulated seconds per wall second for the paper's simulation mission with
-everything on (camera at 5 Hz, segmenter, mapping, planning, probing, rerun recording).
+everything on (camera at 5 Hz rendered by the rig's camera processes, segmenter, mapping,
+planning, probing, rerun recording), median of ``repeats`` runs (3).
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ def mission_rtf() -> tuple[float, str]:
     return report["sim_time_s"] / wall, report["outcome"]
 
 
-def run(repeats: int = 1) -> dict[str, float | str]:
+def run(repeats: int = 3) -> dict[str, float | str]:
     runs = [tick_overheads_ms() for _ in range(max(1, repeats))]
     rtfs, outcome = [], ""
     for _ in range(max(1, repeats)):
