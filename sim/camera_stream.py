@@ -8,22 +8,24 @@ angles, the crust tiles removed so far, the camera pose). :meth:`CameraStream.fr
 newest capture at least ``latency`` s old, stamped with its capture time and camera pose, so the
 mapper places it where it was taken.
 
-Rendering runs beside the physics: a process forked from the rig holds a copy of the world,
-poses the robot from each snapshot and renders it with TinyRenderer while the rig steps on
-(the second CPU core does the camera, as a camera's own hardware would). Depth noise and the
-truth classes are applied there too, in submission order, so the frames do not depend on timing:
-the forked renderer and the in-process one (used where ``fork`` is unavailable, or with the GUI)
-give identical frames for the same snapshots (tests/sim/test_camera_stream.py).
+Rendering runs beside the physics: processes forked from the rig (``processes``, taking the
+captures in turn) each hold a copy of the world, pose the robot from a snapshot and render it
+with TinyRenderer while the rig steps on (the other CPU cores do the camera, as a camera's own
+hardware would). They also add the depth noise, drawn from a generator keyed by the capture
+number (:func:`noise_rng`), and the truth classes, so the frames depend neither on timing nor on
+which process rendered them: the forked renderers and the in-process one (``processes`` 0, or
+where ``fork`` is unavailable) give identical frames (tests/sim/test_camera_stream.py).
 
 The in-process renderer has to render every capture at its instant (the state it shows passes).
-The forked one renders a capture at once only while someone is asking for frames (when
+The forked ones render a capture at once only while someone is asking for frames (when
 :meth:`~CameraStream.frame` was called since the previous capture), and any other capture when
-a later :meth:`~CameraStream.frame` asks for it, posing its copy of the world from the snapshot;
+a later :meth:`~CameraStream.frame` asks for it, posing a copy of the world from the snapshot;
 a rig stepped for a long time without frames costs no renders.
 """
 
 from __future__ import annotations
 
+import math
 import mmap
 import multiprocessing as mp
 import traceback
@@ -36,7 +38,6 @@ from terraprobe.sim import camera as cam
 from terraprobe.types import SEMANTIC_CLASSES, CameraIntrinsics, RGBDFrame
 
 SLOTS = 4  # renders in flight per process at most
-KEEP = 8  # snapshots kept
 
 
 @dataclass
@@ -58,9 +59,10 @@ class CameraStream:
 
     def __init__(self, p, cid: int, body: int, k: CameraIntrinsics, lut: np.ndarray,
                  noise: np.random.SeedSequence | None, culler: cam.LinkCuller | None, removed: list[int],
-                 latency: float, processes: int) -> None:
-        """``noise``: the seed of the depth noise (None: noise-free); ``processes``: forked
-        renderers taking the captures in turn (0: render in this process)."""
+                 latency: float, rate_hz: float, processes: int) -> None:
+        """``noise``: the seed of the depth noise (None: noise-free); ``latency`` (s) and
+        ``rate_hz``: the delivery delay and the capture rate; ``processes``: forked renderers
+        taking the captures in turn (0: render in this process)."""
         self._p, self._cid, self._body, self._k = p, cid, body, k
         self._lut, self._noise, self._culler = lut, noise, culler
         self._removed = removed  # the crust's list of removed tile ids (grows)
@@ -70,7 +72,8 @@ class CameraStream:
         self._processes = int(processes) if "fork" in mp.get_all_start_methods() else 0
         self._renderers: list[_ForkedRenderer] = []
         self._turn = 0
-        self._snaps: deque[Snapshot] = deque(maxlen=KEEP)
+        # every capture younger than the latency, the one to deliver, and one spare
+        self._snaps: deque[Snapshot] = deque(maxlen=int(math.ceil(latency * rate_hz)) + 3)
         self._inflight: deque[tuple[Snapshot, _ForkedRenderer]] = deque()
         self._asked = False  # frame() called since the previous capture
         self._captures = 0

@@ -145,7 +145,7 @@ class PybulletRig(Rig):
         if prm.camera_latency > 0:
             removed = self.world.crust.removed if self.world.crust is not None else []
             self._stream = CameraStream(p, c, rid, self.intrinsics, self._lut, stream_noise, self._culler, removed,
-                                        prm.camera_latency, 0 if prm.gui else prm.camera_processes)
+                                        prm.camera_latency, prm.camera_hz, 0 if prm.gui else prm.camera_processes)
             self._stream.capture(0.0, self.camera_pose())
         self._capture_period = 1.0 / prm.camera_hz
         self._next_capture = self._capture_period

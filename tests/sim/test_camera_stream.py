@@ -38,6 +38,18 @@ def test_frames_are_captured_on_the_camera_clock_and_delivered_after_the_latency
         rig.close()
 
 
+def test_a_latency_of_many_frames_is_kept():
+    # 20 Hz and 0.5 s: ten captures are younger than the latency at any time
+    rig = make_rig(mission(), camera_hz=20.0, camera_latency=0.5)
+    try:
+        rig.set_velocity(0.4, 0.0)
+        for t in (0.2, 0.6, 1.0, 1.3):
+            rig.step(t - rig.time)
+            assert rig.frame().stamp == pytest.approx(max(0.0, t - 0.5), abs=1e-9)
+    finally:
+        rig.close()
+
+
 def test_latency_zero_renders_the_present():
     rig = make_rig(mission(), camera_latency=0.0)
     try:
