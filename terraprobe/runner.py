@@ -32,6 +32,9 @@ from terraprobe.trees import build_tree
 
 #: Consecutive ticks without a path, robot standing, before the mission ends ``no_path``.
 NO_PATH_TICKS = 3
+#: Cells per layer of the maps logged when the mission ends (the live ones use the recorder's
+#: smaller budget): a 50 m x 50 m map at 0.05 m, in full.
+FINAL_MAP_MAX_CELLS = 1_000_000
 
 
 @dataclass
@@ -278,6 +281,12 @@ class MissionRunner:
             return
         self._closed = True
         if self.recorder is not None:
+            try:
+                if self.mapper is not None:  # the last maps at full resolution (live ones are strided)
+                    self.recorder.log_maps(self.mapper.map, self.mission.terrain.lethal_below, force=True,
+                                           max_cells=FINAL_MAP_MAX_CELLS)
+            except Exception as exc:
+                print(f"warning: logging the final maps failed: {exc}", file=sys.stderr)
             try:
                 self.recorder.close()
             except Exception as exc:

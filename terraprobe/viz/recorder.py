@@ -105,8 +105,9 @@ class Recorder(Protocol):
     def log_maps(self, grid_map: GridMap, lethal_below: float = 0.2, *,
                  layers: Sequence[str] | None = None,
                  roi: tuple[float, float, float, float] | None = None,
-                 force: bool = False) -> None:
-        """Grid layers as pictures (``roi`` = (xmin, ymin, xmax, ymax) m crops them)."""
+                 force: bool = False, max_cells: int | None = None) -> None:
+        """Grid layers as pictures (``roi`` = (xmin, ymin, xmax, ymax) m crops them; each is
+        strided down to at most ``max_cells`` cells, by default the recorder's own budget)."""
 
     def log_robot(self, pose_xyz_yaw: Sequence[float], trajectory: Any = None) -> None:
         """Robot pose (x, y, z m; yaw rad) and the (N, 2+) trajectory so far (m)."""
@@ -142,7 +143,7 @@ class NullRecorder:
         pass
 
     def log_maps(self, grid_map: GridMap, lethal_below: float = 0.2, *, layers=None, roi=None,
-                 force: bool = False) -> None:
+                 force: bool = False, max_cells: int | None = None) -> None:
         pass
 
     def log_robot(self, pose_xyz_yaw: Sequence[float], trajectory: Any = None) -> None:
@@ -204,7 +205,9 @@ class RerunRecorder:
 
     ``frame_period_s`` / ``map_period_s``: least mission-clock time (s) between two logged camera
     frames / map sets (0 = every call). ``map_max_cells``: maps are strided down to at most this
-    many cells. ``jpeg_quality``: RGB images are JPEG-compressed (None = raw). ``blueprint``:
+    many cells (50 000: the paper mission's 16 m x 10 m map at 0.1 m; logging it at its full
+    0.05 m every second cost ~10 % of the mission's wall time), unless a call gives its own
+    ``max_cells`` (the runner logs the final maps at full resolution). ``jpeg_quality``: RGB images are JPEG-compressed (None = raw). ``blueprint``:
     write a default viewer layout (3D world, camera, map, force plot, tree, events).
     """
 
@@ -219,7 +222,7 @@ class RerunRecorder:
         recording_id: str | None = None,
         frame_period_s: float = 0.5,
         map_period_s: float = 1.0,
-        map_max_cells: int = 250_000,
+        map_max_cells: int = 50_000,
         terrain_max_points: int = 40_000,
         trajectory_max_points: int = 5_000,
         jpeg_quality: int | None = 85,
@@ -293,7 +296,7 @@ class RerunRecorder:
     def log_maps(self, grid_map: GridMap, lethal_below: float = 0.2, *,
                  layers: Sequence[str] | None = None,
                  roi: tuple[float, float, float, float] | None = None,
-                 force: bool = False) -> None:
+                 force: bool = False, max_cells: int | None = None) -> None:
         if self._closed or not (force or self._map_every(self._sim_time)):
             return
         rr, s = self._rr, self._stream
@@ -308,7 +311,8 @@ class RerunRecorder:
             if i1 <= i0 or j1 <= j0:
                 return
         cells = (i1 - i0) * (j1 - j0)
-        stride = max(1, int(math.ceil(math.sqrt(cells / max(self.map_max_cells, 1)))))
+        budget = self.map_max_cells if max_cells is None else int(max_cells)
+        stride = max(1, int(math.ceil(math.sqrt(cells / max(budget, 1)))))
         crop = (slice(i0, i1, stride), slice(j0, j1, stride))
         corner = (g.origin[0] + i0 * g.resolution, g.origin[1] + j0 * g.resolution)
         cell = g.resolution * stride

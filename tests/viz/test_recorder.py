@@ -129,3 +129,31 @@ def test_every_throttles_on_the_mission_clock():
     assert all(Every(0.0)(t) for t in (0.0, 0.0, 0.1))
     e = Every(1.0)
     assert e(5.0) and e(0.0)  # a clock that goes back (new mission) logs again
+
+
+def test_maps_are_strided_to_the_cell_budget_unless_a_call_gives_its_own(tmp_path):
+    pytest.importorskip("rerun")
+    from terraprobe.viz import RerunRecorder
+
+    m = make_map()  # 120 x 80 cells
+    rec = RerunRecorder(tmp_path / "m.rrd", map_max_cells=1000, blueprint=False)
+    sizes: list[tuple[int, int]] = []
+
+    class Spy:  # the rerun module, noting the size of every picture the recorder makes
+        def __init__(self, rr):
+            self._rr = rr
+
+        def __getattr__(self, name):
+            return getattr(self._rr, name)
+
+        def Image(self, picture, *args, **kwargs):
+            sizes.append(picture.shape[:2])
+            return self._rr.Image(picture, *args, **kwargs)
+
+    rec._rr = Spy(rec._rr)
+    rec.log_maps(m, 0.2, force=True)  # 9600 cells over a budget of 1000: every 4th cell
+    live = set(sizes)
+    sizes.clear()
+    rec.log_maps(m, 0.2, force=True, max_cells=10_000)  # in full
+    rec.close()
+    assert live == {(20, 30)} and set(sizes) == {(80, 120)}  # pictures are y-up: (ny, nx)
