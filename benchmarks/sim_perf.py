@@ -3,7 +3,7 @@
 ``sim_rtf``: simulated seconds per wall second while trotting at 0.4 m/s and taking the
 camera's 320 x 240 RGB-D frame every 0.2 s (5 Hz, the paper's rate; the rig's defaults: the
 camera renders in its own process, frames arrive 0.1 s after capture) over a scene with plants,
-water, rocks and a block ahead (median of ``repeats`` runs of 4 simulated seconds).
+water, rocks and a block ahead (median of ``repeats`` (5) runs of 4 simulated seconds).
 ``probe_sim_s``: simulated seconds one full probe takes (aim, press, hold, retract) on hard
 ground at 0.6 m (median). Also reported: ``physics_rtf`` (no camera) and ``frame_ms`` (one
 render of the present view in the rig's own process, ``camera_latency: 0``).
@@ -52,7 +52,7 @@ def _walk(rig, sim_s: float, camera: bool) -> float:
     return sim_s / (time.perf_counter() - t0)
 
 
-def run(repeats: int = 3) -> dict[str, float]:
+def run(repeats: int = 5) -> dict[str, float]:
     from terraprobe.rig import ArmPhase
 
     rtf, phys, frame_ms, probe_s = [], [], [], []
