@@ -18,6 +18,10 @@ What is physical and what is assisted:
   limited below the force that would lift the feet farthest from the tip
   (:func:`terraprobe.sim.arm.tipping_limit`).
 
+The camera streams (:mod:`terraprobe.sim.camera_stream`): it captures every ``1 / camera_hz`` s
+of the mission clock, renders in forked copies of the world while the physics steps on, and
+``frame()`` delivers the newest capture at least ``camera_latency`` s old.
+
 ``state().pose`` and ``z`` are the trunk's centre of mass (8 mm from the URDF trunk origin).
 ``peak_foot_load`` is measured: the running maximum, while trotting, of each foot's normal load
 low-pass filtered with the crust's time constant (0.05 s); before the robot has walked it is the
