@@ -78,11 +78,6 @@ class CameraStream:
         self._asked = False  # frame() called since the previous capture
         self._captures = 0
 
-    @property
-    def processes(self) -> int:
-        """How many forked processes render (0: frames are rendered in this one)."""
-        return self._processes
-
     def capture(self, stamp: float, pose: np.ndarray) -> None:
         """A capture instant: snapshot the live state; render it if frames are being asked for."""
         p, c, b = self._p, self._cid, self._body

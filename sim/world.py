@@ -44,8 +44,7 @@ class SimWorld:
     body_class: dict[int, int] = field(default_factory=dict)  # body id -> class index
     crust: Crust | None = None
     ramps: list = field(default_factory=list)  # (x0, y0, x1, y1, rise, axis)
-    blocks: list = field(default_factory=list)  # (area, height)
-    _bounds: list = field(default_factory=list, repr=False)  # the blocks' bounding boxes
+    blocks: list = field(default_factory=list)  # (area, height, bounds (x0, y0, x1, y1))
 
     def surface_height(self, x: float, y: float) -> float:
         """Nominal ground height (m) at (x, y): ramps and blocks; 0 elsewhere (pits included)."""
@@ -53,15 +52,10 @@ class SimWorld:
         for x0, y0, x1, y1, rise, axis in self.ramps:
             if x0 <= x <= x1 and y0 <= y <= y1:
                 h = max(h, _ramp_height(x, y, x0, y0, x1, y1, rise, axis))
-        for (area, height), (x0, y0, x1, y1) in zip(self.blocks, self._block_bounds()):
+        for area, height, (x0, y0, x1, y1) in self.blocks:
             if x0 <= x <= x1 and y0 <= y <= y1 and bool(area.contains(x, y)):  # the fall check asks every step
                 h = max(h, height)
         return h
-
-    def _block_bounds(self) -> list[tuple[float, float, float, float]]:
-        if len(self._bounds) != len(self.blocks):
-            self._bounds = [area.bounds() for area, _ in self.blocks]
-        return self._bounds
 
     def ground_truth(self, x: float, y: float) -> GroundTruth:
         for patch in reversed(self.world.patches):
@@ -211,7 +205,7 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
                 p.changeVisualShape(b, -1, textureUniqueId=tex, physicsClientId=cid)
             add_terrain(b)
         elif rel.kind == "block":
-            sim.blocks.append((rel.area, rel.height))
+            sim.blocks.append((rel.area, rel.height, rel.area.bounds()))
             bgrid = Grid.over(rel.area.bounds(), 0.05)
             bx, by = bgrid.centres()
             inside = np.asarray(rel.area.contains(bx, by)).astype(np.int32)
