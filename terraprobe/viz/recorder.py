@@ -206,9 +206,10 @@ class RerunRecorder:
     ``frame_period_s`` / ``map_period_s``: least mission-clock time (s) between two logged camera
     frames / map sets (0 = every call). ``map_max_cells``: maps are strided down to at most this
     many cells (50 000: the paper mission's 16 m x 10 m map at 0.1 m; logging it at its full
-    0.05 m every second cost ~10 % of the mission's wall time), unless a call gives its own
-    ``max_cells`` (the runner logs the final maps at full resolution). ``jpeg_quality``: RGB images are JPEG-compressed (None = raw). ``blueprint``:
-    write a default viewer layout (3D world, camera, map, force plot, tree, events).
+    0.05 m every second made that mission ~8 % slower), unless a call gives its own
+    ``max_cells`` (the runner logs the final maps at full resolution). ``jpeg_quality``: RGB
+    images are JPEG-compressed (None = raw). ``blueprint``: write a default viewer layout (3D
+    world, camera, map, force plot, tree, events).
     """
 
     enabled = True
