@@ -92,6 +92,9 @@ class ApproachParams(BaseModel):
     check_distance: float = Field(0.5, ge=0, le=5)
 
 
+AT_STAND = 0.02  # m: this close to the end of its path the robot has arrived (probe planners keep 0.03 m margins)
+
+
 class Approach(MissionBehaviour):
     """Walk to the stand point of ``target`` and face the probe point (RUNNING until then)."""
 
@@ -136,6 +139,11 @@ class Approach(MissionBehaviour):
             except PluginCallError as exc:
                 return self.plugin_failed(exc)
             self._path = plan.points
+        end = np.asarray(self._path[-1], dtype=float)
+        if float(np.linalg.norm(end - xy)) < AT_STAND:
+            # where it was sent, yet out of reach: turning on the spot would not bring it closer
+            return self.fail(f"at the stand ({end[0]:.2f}, {end[1]:.2f}) but {distance:.2f} m from the probe point "
+                             f"(reach {rmin}-{rmax} m)")
         status, self.feedback_message = self._driver.step(self._path)
         if status == Status.FAILURE:
             self._path = None  # replan from here next tick

@@ -6,7 +6,8 @@
 * ``segment_<name>_miou`` (oracle, hsv, learned) and ``segment_<name>_<class>_iou``: per-class
   IoU over ``HELD_OUT_FRAMES`` frames the rig renders with seed ``HELD_OUT_SEED`` (the shipped
   weights were trained on seed 0; validation used seed 1000003). The frames are cached under the
-  temp dir (``terraprobe-segment-heldout-*.npz``) since rendering takes a while.
+  temp dir (``terraprobe-segment-heldout-*.npz``, keyed by the rig's rendering modules) since
+  rendering takes a while.
 * ``segment_eval_rendered``: 1.0 when those frames came from the rig, 0.0 when no rig with
   ``render_view`` is installed and the numpy stand-in (``synthetic_frames``) was used instead.
 
@@ -32,8 +33,22 @@ FRAMES_PER_RUN = 30
 CACHE_VERSION = 1
 
 
+def _renderer_fingerprint(source: str) -> str:
+    """A hash of the rig modules that shape the picture, so a change to them renders anew."""
+    if source != "rig":
+        return ""
+    import importlib
+
+    h = hashlib.sha1()
+    for name in ("camera", "ground_caster", "visuals", "world", "rig"):
+        mod = importlib.import_module(f"terraprobe.sim.{name}")
+        h.update(Path(mod.__file__).read_bytes())
+    return h.hexdigest()
+
+
 def _cache_path(source: str) -> Path:
-    key = hashlib.sha1(f"{CACHE_VERSION}-{source}-{HELD_OUT_SEED}-{HELD_OUT_FRAMES}".encode()).hexdigest()[:12]
+    tag = f"{CACHE_VERSION}-{source}-{HELD_OUT_SEED}-{HELD_OUT_FRAMES}-{_renderer_fingerprint(source)}"
+    key = hashlib.sha1(tag.encode()).hexdigest()[:12]
     return Path(tempfile.gettempdir()) / f"terraprobe-segment-heldout-{key}.npz"
 
 

@@ -1,10 +1,14 @@
 """The simulated RGB-D camera: a RealSense D435-like pinhole rendered by pybullet's TinyRenderer.
 
 Intrinsics come from the D435 colour field of view, 69 x 42 deg (``HFOV_DEG``, ``VFOV_DEG``):
-``fx = W / 2 / tan(HFOV / 2)``, ``fy = H / 2 / tan(VFOV / 2)``, principal point at the image
-centre in pixel-index coordinates (``cx = (W - 1) / 2``), so pixel (u, v) (column, row, integer
-index) sees the ray ``((u - cx) / fx, (v - cy) / fy, 1)`` in the optical frame (z forward,
-x right, y down). The OpenGL projection matrix is built from exactly these numbers.
+``fx = W / 2 / tan(HFOV / 2)``, ``fy = H / 2 / tan(VFOV / 2)``, and the principal point where
+TinyRenderer puts it, ``(cx, cy) = (W / 2, H / 2 - 1)`` in pixel-index coordinates (:func:`intrinsics`),
+so pixel (u, v) (column, row, integer index) sees exactly the ray ``((u - cx) / fx, (v - cy) / fy, 1)``
+in the optical frame (z forward, x right, y down). The OpenGL projection matrix is built from
+the same numbers.
+
+What the camera sees is rendered by :class:`FrameRenderer`: TinyRenderer rasterises the bodies
+and the ground floors are ray-cast (:mod:`terraprobe.sim.ground_caster`), merged by depth.
 
 Depth noise is the terrain mapper's own sensor model (its constants are imported from
 :mod:`terraprobe.terrain.projection`, so simulation and mapping agree): the D435 RMS depth error
@@ -19,6 +23,7 @@ import math
 
 import numpy as np
 
+from terraprobe.sim.ground_caster import DEFAULT_LIGHT, Floors
 from terraprobe.terrain.projection import D435_BASELINE_M, D435_DEPTH_FOCAL_PX, D435_SUBPIXEL_PX
 from terraprobe.types import SEMANTIC_CLASSES, CameraIntrinsics, RGBDFrame
 
@@ -41,13 +46,20 @@ def depth_sigma(z: np.ndarray | float) -> np.ndarray | float:
 
 
 def intrinsics(width: int, height: int) -> CameraIntrinsics:
+    """The D435 field of view at ``width`` x ``height`` px, with the principal point where
+    TinyRenderer puts it under a centred projection: it samples column ``u`` at NDC
+    x = 2 u / W - 1 and row ``v`` (from the top of the returned image) at NDC y = 1 - 2 (v + 1) / H,
+    so the optical axis passes through pixel (W / 2, H / 2 - 1), not the image centre (found, and
+    checked in tests/sim/test_ground_caster.py, by comparing the rendered depth of a plane with
+    the ray-cast one)."""
     fx = width / 2.0 / math.tan(math.radians(HFOV_DEG) / 2.0)
     fy = height / 2.0 / math.tan(math.radians(VFOV_DEG) / 2.0)
-    return CameraIntrinsics(fx, fy, (width - 1) / 2.0, (height - 1) / 2.0, width, height, MIN_RANGE, MAX_RANGE)
+    return CameraIntrinsics(fx, fy, width / 2.0, height / 2.0 - 1.0, width, height, MIN_RANGE, MAX_RANGE)
 
 
 def projection_matrix(k: CameraIntrinsics) -> list[float]:
-    """Column-major OpenGL projection for intrinsics ``k`` (principal point at the centre)."""
+    """Column-major OpenGL projection for intrinsics ``k`` (see :func:`intrinsics` for where
+    TinyRenderer puts the principal point)."""
     n, f = NEAR, FAR
     P = np.array(
         [
@@ -166,13 +178,63 @@ def _mesh_radius(path: str) -> float:
     return float(np.linalg.norm(np.asarray(vs, dtype=float), axis=1).max()) if vs else 1.0e3
 
 
-def render(p, cid: int, k: CameraIntrinsics, map_T_optical: np.ndarray, stamp: float,
-           rng: np.random.Generator | None, class_lut: np.ndarray, light_direction=None,
-           culler: LinkCuller | None = None) -> RGBDFrame:
-    """Render one frame; ``rng`` None gives noise-free depth; ``culler`` leaves out the links
-    of its body outside the view."""
-    out = raw_render(p, cid, k, map_T_optical, culler, light_direction)
-    return to_frame(out, k, map_T_optical, stamp, rng, class_lut)
+class FrameRenderer:
+    """RGB-D frames of one pybullet world: TinyRenderer rasterises the bodies, the ground floors
+    are ray-cast (:mod:`terraprobe.sim.ground_caster`), and the two are merged by depth.
+
+    ``class_lut[body + 1]`` is each body's class for the truth image; ``culler`` leaves out
+    the links of its body outside the view; ``hide`` bodies (the GUI's mesh of the floors) are
+    left out of every render."""
+
+    def __init__(self, p, cid: int, k: CameraIntrinsics, class_lut: np.ndarray, culler: LinkCuller | None = None,
+                 floors: Floors | None = None, hide: tuple[int, ...] = ()) -> None:
+        self._p, self._cid, self.intrinsics = p, cid, k
+        self._lut = np.append(class_lut, 0).astype(np.uint8)  # ids past the table (robot, terrain) -> 0
+        self._culler, self._floors = culler, floors
+        self._hide = [(b, [list(v[7]) for v in p.getVisualShapeData(b, physicsClientId=cid)]) for b in hide]
+
+    def frame(self, map_T_optical: np.ndarray, stamp: float, rng: np.random.Generator | None,
+              light_direction=None) -> RGBDFrame:
+        """The frame seen from ``map_T_optical``, stamped ``stamp`` (s)."""
+        rgb, depth, truth = self.arrays(map_T_optical, rng, light_direction)
+        return RGBDFrame(rgb=rgb, depth=depth, intrinsics=self.intrinsics, camera_pose=map_T_optical, stamp=stamp,
+                         truth=truth, classes=SEMANTIC_CLASSES)
+
+    def arrays(self, map_T_optical: np.ndarray, rng: np.random.Generator | None,
+               light_direction=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rgb uint8 (h, w, 3), depth float32 (h, w) in m with D435 noise from ``rng`` (None:
+        noise-free) and 0 for no return, truth class uint8 (h, w)); ``light_direction`` None
+        is pybullet's default light (passed explicitly: pybullet keeps a client's last one)."""
+        k = self.intrinsics
+        light = DEFAULT_LIGHT if light_direction is None else tuple(light_direction)
+        self._recolour(hidden=True)
+        try:
+            out = raw_render(self._p, self._cid, k, map_T_optical, self._culler, light)
+        finally:
+            self._recolour(hidden=False)
+        w, h = out[0], out[1]
+        rgb = np.asarray(out[2], dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
+        buf = np.asarray(out[3], dtype=np.float64).reshape(h, w)
+        z = FAR * NEAR / (FAR - (FAR - NEAR) * buf)  # m; the background at FAR
+        seg = np.asarray(out[4]).reshape(h, w)  # body id, -1 for the background
+        if self._floors is not None:
+            ground_z, ground_rgb = self._floors.cast(k, map_T_optical, (NEAR, FAR), light)
+            ground = ground_z < z
+            np.copyto(z, ground_z, where=ground)
+            np.copyto(rgb, ground_rgb, where=ground[..., None])
+            np.copyto(seg, -1, where=ground)
+        if rng is not None:
+            z += rng.standard_normal(z.shape) * depth_sigma(z)
+        z[(z < MIN_RANGE) | (z > MAX_RANGE)] = 0.0
+        truth = self._lut[np.minimum(seg + 1, len(self._lut) - 1)]
+        return rgb, z.astype(np.float32), truth
+
+    def _recolour(self, hidden: bool) -> None:
+        p, c = self._p, self._cid
+        for body, colours in self._hide:
+            for i, rgba in enumerate(colours):
+                p.changeVisualShape(body, -1, shapeIndex=i, rgbaColor=[*rgba[:3], 0.0] if hidden else rgba,
+                                    physicsClientId=c)
 
 
 def raw_render(p, cid: int, k: CameraIntrinsics, map_T_optical: np.ndarray,
@@ -193,21 +255,3 @@ def raw_render(p, cid: int, k: CameraIntrinsics, map_T_optical: np.ndarray,
     finally:
         if hidden:
             culler.show(hidden)
-
-
-def to_frame(out, k: CameraIntrinsics, map_T_optical: np.ndarray, stamp: float,
-             rng: np.random.Generator | None, class_lut: np.ndarray) -> RGBDFrame:
-    """An :class:`RGBDFrame` from ``getCameraImage``'s (width, height, rgba, depth buffer,
-    segmentation) with depth noise from ``rng`` (None: noise-free) and the truth classes."""
-    w, h = out[0], out[1]
-    rgb = np.asarray(out[2], dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
-    buf = np.asarray(out[3], dtype=np.float64).reshape(h, w)
-    z = FAR * NEAR / (FAR - (FAR - NEAR) * buf)
-    if rng is not None:
-        z = z + rng.standard_normal(z.shape) * depth_sigma(z)
-    z[(z < MIN_RANGE) | (z > MAX_RANGE) | (buf >= 1.0)] = 0.0
-    seg = np.asarray(out[4]).reshape(h, w)  # body id, -1 for the background
-    lut = np.append(class_lut, 0).astype(np.uint8)  # ids past the table (robot, terrain) -> 0
-    truth = lut[np.minimum(seg + 1, len(class_lut))]
-    return RGBDFrame(rgb=rgb, depth=z.astype(np.float32), intrinsics=k, camera_pose=map_T_optical,
-                     stamp=stamp, truth=truth, classes=SEMANTIC_CLASSES)

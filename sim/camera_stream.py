@@ -57,14 +57,14 @@ class Snapshot:
 class CameraStream:
     """Captures on the camera clock, renders beside the physics, delivers after the latency."""
 
-    def __init__(self, p, cid: int, body: int, k: CameraIntrinsics, lut: np.ndarray,
-                 noise: np.random.SeedSequence | None, culler: cam.LinkCuller | None, removed: list[int],
-                 latency: float, rate_hz: float, processes: int) -> None:
-        """``noise``: the seed of the depth noise (None: noise-free); ``latency`` (s) and
-        ``rate_hz``: the delivery delay and the capture rate; ``processes``: forked renderers
-        taking the captures in turn (0: render in this process)."""
-        self._p, self._cid, self._body, self._k = p, cid, body, k
-        self._lut, self._noise, self._culler = lut, noise, culler
+    def __init__(self, p, cid: int, body: int, renderer: cam.FrameRenderer, noise: np.random.SeedSequence | None,
+                 removed: list[int], latency: float, rate_hz: float, processes: int) -> None:
+        """``body``: the robot, posed from each snapshot; ``noise``: the seed of the depth
+        noise (None: noise-free); ``latency`` (s) and ``rate_hz``: the delivery delay and the
+        capture rate; ``processes``: forked renderers taking the captures in turn (0: render
+        in this process)."""
+        self._p, self._cid, self._body = p, cid, body
+        self._renderer, self._k, self._noise = renderer, renderer.intrinsics, noise
         self._removed = removed  # the crust's list of removed tile ids (grows)
         self.latency = float(latency)
         self._joints = [j for j in range(p.getNumJoints(body, physicsClientId=cid))
@@ -113,13 +113,11 @@ class CameraStream:
     def _send(self, snap: Snapshot) -> None:
         snap.sent = True
         if not self._processes:
-            out = cam.raw_render(self._p, self._cid, self._k, snap.pose, self._culler)
-            snap.frame = cam.to_frame(out, self._k, snap.pose, snap.stamp, noise_rng(self._noise, snap.index),
-                                      self._lut)
+            snap.frame = self._renderer.frame(snap.pose, snap.stamp, noise_rng(self._noise, snap.index))
             return
         if not self._renderers:  # forked at the first render, with the world as it is by then
-            self._renderers = [_ForkedRenderer(self._p, self._cid, self._body, self._joints, self._k, self._culler,
-                                               self._noise, self._lut, len(self._removed))
+            self._renderers = [_ForkedRenderer(self._p, self._cid, self._body, self._joints, self._renderer,
+                                               self._noise, len(self._removed))
                                for _ in range(self._processes)]
         renderer = self._renderers[self._turn]
         self._turn = (self._turn + 1) % len(self._renderers)
@@ -149,10 +147,9 @@ class _ForkedRenderer:
     """A forked copy of the world that renders snapshots with their depth noise and truth
     classes; the frames' arrays come back through shared memory, in submission order."""
 
-    def __init__(self, p, cid: int, body: int, joints: list[int], k: CameraIntrinsics,
-                 culler: cam.LinkCuller | None, noise: np.random.SeedSequence | None, lut: np.ndarray,
-                 removed: int) -> None:
-        self._k = k
+    def __init__(self, p, cid: int, body: int, joints: list[int], renderer: cam.FrameRenderer,
+                 noise: np.random.SeedSequence | None, removed: int) -> None:
+        k = self._k = renderer.intrinsics
         self._bytes = k.width * k.height * 8  # rgb u8 x 3 + depth f32 + truth u8
         self._buf = mmap.mmap(-1, SLOTS * self._bytes)
         self._slot = 0
@@ -160,14 +157,14 @@ class _ForkedRenderer:
         ctx = mp.get_context("fork")
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(target=_serve, name="terraprobe-camera", daemon=True,
-                                 args=(child, p, cid, body, joints, k, culler, noise, lut, self._buf, self._bytes))
+                                 args=(child, p, cid, body, joints, renderer, noise, self._buf, self._bytes))
         self._proc.start()
         child.close()
 
     def submit(self, snap: Snapshot, removed: list[int]) -> None:
         gone = removed[self._sent_removed:snap.removed]
         self._sent_removed = max(self._sent_removed, snap.removed)
-        self._conn.send((self._slot, snap.base, snap.joints, gone, snap.pose, snap.stamp, snap.index))
+        self._conn.send((self._slot, snap.base, snap.joints, gone, snap.pose, snap.index))
         self._slot = (self._slot + 1) % SLOTS
 
     def result(self):
@@ -201,7 +198,7 @@ def _slot_arrays(buf, slot: int, k: CameraIntrinsics, nbytes: int):
     return rgb, depth, truth
 
 
-def _serve(conn, p, cid, body, joints, k, culler, noise, lut, buf, nbytes) -> None:  # pragma: no cover - child
+def _serve(conn, p, cid, body, joints, renderer, noise, buf, nbytes) -> None:  # pragma: no cover - child
     """The camera process: pose the robot from each snapshot, render, write the slot."""
     while True:
         try:
@@ -210,16 +207,15 @@ def _serve(conn, p, cid, body, joints, k, culler, noise, lut, buf, nbytes) -> No
             return
         if msg is None:
             return
-        slot, (pos, orn), qs, gone, pose, stamp, index = msg
+        slot, (pos, orn), qs, gone, pose, index = msg
         try:
             for b in gone:
                 p.removeBody(b, physicsClientId=cid)
             p.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=cid)
             for j, q in zip(joints, qs):
                 p.resetJointState(body, j, q, physicsClientId=cid)
-            f = cam.to_frame(cam.raw_render(p, cid, k, pose, culler), k, pose, stamp, noise_rng(noise, index), lut)
-            rgb, depth, truth = _slot_arrays(buf, slot, k, nbytes)
-            rgb[:], depth[:], truth[:] = f.rgb, f.depth, f.truth
+            rgb, depth, truth = _slot_arrays(buf, slot, renderer.intrinsics, nbytes)
+            rgb[:], depth[:], truth[:] = renderer.arrays(pose, noise_rng(noise, index))
             conn.send(("ok", slot))
         except Exception:
             conn.send(("error", traceback.format_exc()))

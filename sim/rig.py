@@ -82,7 +82,7 @@ class PybulletRig(Rig):
         p.setPhysicsEngineParameter(numSolverIterations=prm.solver_iterations,
                                     deterministicOverlappingPairs=1, physicsClientId=c)
         self.materials = resolve_materials(mission.materials)
-        self.world = build_world(p, c, mission, self.materials, np.random.default_rng(world_ss))
+        self.world = build_world(p, c, mission, self.materials, np.random.default_rng(world_ss), floor_mesh=prm.gui)
         self._lut = self.world.class_lut()
 
         # --- robot --------------------------------------------------------------------------
@@ -119,6 +119,8 @@ class PybulletRig(Rig):
                                 prm.press_factor, prm.hold_time)
         self._apply_arm()
         self._culler = None if prm.gui else cam.LinkCuller(p, c, rid)
+        self._renderer = cam.FrameRenderer(p, c, self.intrinsics, self._lut, self._culler, self.world.floors,
+                                           tuple(self.world.floor_bodies))
         self._leg_forces = [44.4] * 12
         self._kp = [prm.leg_kp] * 12
         self._kd = [1.0] * 12
@@ -148,7 +150,7 @@ class PybulletRig(Rig):
         self._stream: CameraStream | None = None
         if prm.camera_latency > 0:
             removed = self.world.crust.removed if self.world.crust is not None else []
-            self._stream = CameraStream(p, c, rid, self.intrinsics, self._lut, stream_noise, self._culler, removed,
+            self._stream = CameraStream(p, c, rid, self._renderer, stream_noise, removed,
                                         prm.camera_latency, prm.camera_hz, 0 if prm.gui else prm.camera_processes)
             self._stream.capture(0.0, self.camera_pose())
         self._capture_period = 1.0 / prm.camera_hz
@@ -402,14 +404,12 @@ class PybulletRig(Rig):
         (:mod:`terraprobe.sim.camera_stream`); with 0, a frame rendered now."""
         if self._stream is not None:
             return self._stream.frame(self._t)
-        return cam.render(self._p, self._cid, self.intrinsics, self.camera_pose(), self._t,
-                          self._depth_rng, self._lut, culler=self._culler)
+        return self._renderer.frame(self.camera_pose(), self._t, self._depth_rng)
 
     def render_view(self, eye_xyz, target_xyz, light_direction=None) -> RGBDFrame:
         """A frame from a camera at ``eye_xyz`` looking at ``target_xyz`` (map, m), same
         intrinsics, noise and truth as :meth:`frame` (for dataset generation)."""
-        return cam.render(self._p, self._cid, self.intrinsics, cam.look_at(eye_xyz, target_xyz), self._t,
-                          self._depth_rng, self._lut, light_direction, culler=self._culler)
+        return self._renderer.frame(cam.look_at(eye_xyz, target_xyz), self._t, self._depth_rng, light_direction)
 
     # ------------------------------------------------------------------------------- arm
     def arm_probe(self, target: tuple[float, float]) -> None:

@@ -28,10 +28,11 @@ WATER_LIFT = 0.01  # m above the ground
 UNDERGROWTH_LIFT = 0.006  # m
 PLANT_SPACING = 0.085  # m, jittered grid of blades
 MAX_MESH_VERTICES = 3000
+GROUND_TEX_TILE = 2.0  # m, the ground texture repeats this often
 
 
-def ground_texture_file(rng: np.random.Generator, size: int = 256) -> str:
-    """Write an earthy multi-scale noise texture as an uncompressed TGA; its path (caller deletes)."""
+def ground_texture(rng: np.random.Generator, size: int = 256) -> np.ndarray:
+    """An earthy multi-scale noise texture: (size, size, 3) uint8 RGB, rows top first."""
     img = np.zeros((size, size), dtype=float)
     for cells, amp in ((4, 0.5), (16, 0.3), (64, 0.15), (size, 0.08)):
         coarse = rng.random((cells, cells))
@@ -40,22 +41,23 @@ def ground_texture_file(rng: np.random.Generator, size: int = 256) -> str:
     img = (img - img.min()) / max(img.max() - img.min(), 1e-9)
     dark = np.array([78.0, 62.0, 44.0])
     light = np.array([168.0, 146.0, 112.0])
-    rgb = (dark + (light - dark) * img[..., None]).clip(0, 255).astype(np.uint8)
-    header = bytes([0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, size & 255, size >> 8, size & 255, size >> 8, 24, 32])
+    return (dark + (light - dark) * img[..., None]).clip(0, 255).astype(np.uint8)
+
+
+def texture_file(rgb: np.ndarray) -> str:
+    """Write an (h, w, 3) uint8 RGB texture as an uncompressed TGA; its path (caller deletes)."""
+    h, w = rgb.shape[:2]
+    header = bytes([0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, w & 255, w >> 8, h & 255, h >> 8, 24, 32])
     fd, path = tempfile.mkstemp(prefix="terraprobe-ground-", suffix=".tga")
     with os.fdopen(fd, "wb") as fh:
         fh.write(header + rgb[:, :, ::-1].tobytes())
     return path
 
 
-def ground_mesh(rects_z, cell: float = 0.5, tex_tile: float = 2.0, hidden=None) -> tuple[list, list, list]:
+def ground_mesh(rects_z, cell: float = 0.5, tex_tile: float = GROUND_TEX_TILE) -> tuple[list, list, list]:
     """Upward quads over rectangles ``(x0, y0, x1, y1, z)`` split on a ``cell`` (m) grid, with
-    texture coordinates tiling the texture every ``tex_tile`` m: (vertices, indices, uvs).
-    ``hidden(x0, y0, x1, y1, z)`` True leaves a quad out (ground no camera can see).
-
-    One mesh of small triangles renders much faster in TinyRenderer than the boxes' own faces:
-    its cost grows with each triangle's screen bounding box, and huge faces that reach behind
-    the camera cost a full-screen scan each."""
+    texture coordinates tiling the texture every ``tex_tile`` m: (vertices, indices, uvs). The
+    GUI's view of the ground floors (the camera ray-casts them: :mod:`terraprobe.sim.ground_caster`)."""
     V: list = []
     I: list = []
     UV: list = []
@@ -64,8 +66,6 @@ def ground_mesh(rects_z, cell: float = 0.5, tex_tile: float = 2.0, hidden=None) 
         ys = _splits(y0, y1, cell)
         for xa, xb in zip(xs[:-1], xs[1:]):
             for ya, yb in zip(ys[:-1], ys[1:]):
-                if hidden is not None and hidden(xa, ya, xb, yb, z):
-                    continue
                 ox = np.floor(xa / tex_tile + 1e-9) * tex_tile
                 oy = np.floor(ya / tex_tile + 1e-9) * tex_tile
                 b = len(V)
@@ -74,6 +74,27 @@ def ground_mesh(rects_z, cell: float = 0.5, tex_tile: float = 2.0, hidden=None) 
                     UV.append([(x - ox) / tex_tile, (y - oy) / tex_tile])
                 I += [b, b + 1, b + 2, b, b + 2, b + 3]
     return V, I, UV
+
+
+def covered_cells(grid, areas, margin: float = 0.15, raised=()) -> np.ndarray:
+    """(nx, ny) bool: cells of ``grid`` that, grown by ``margin`` m, lie within one of the
+    convex ``areas`` (``contains(x, y)``), i.e. under an opaque cover's sheet (made of whole
+    5 cm cells, it may fall short of the area's edge by less than the margin). A cell whose grown
+    box meets the bounding box of one of the ``raised`` areas (blocks and ramps: the sheet steps
+    up over them and leaves gaps at their edges) is never covered."""
+    cx, cy = grid.centres()
+    half = grid.res / 2 + margin
+    out = np.zeros(cx.shape, dtype=bool)
+    for area in areas:
+        inside = np.ones(cx.shape, dtype=bool)
+        for sx in (-1, 1):
+            for sy in (-1, 1):
+                inside &= np.asarray(area.contains(cx + sx * half, cy + sy * half))
+        out |= inside
+    for area in raised:
+        bx0, by0, bx1, by1 = area.bounds()
+        out &= ~((cx - half < bx1) & (bx0 < cx + half) & (cy - half < by1) & (by0 < cy + half))
+    return out
 
 
 def under_cover(areas, margin: float = 0.05, raised=()):

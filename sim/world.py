@@ -23,6 +23,7 @@ import numpy as np
 from terraprobe.rig import GroundTruth
 from terraprobe.sim import visuals
 from terraprobe.sim.crust import Crust
+from terraprobe.sim.ground_caster import FLOOR_LIFT, Floors
 from terraprobe.sim.materials import CRUST_THICKNESS, CRUST_TILE_SIZE, PIT_DEPTH, TILE_SIZE, VOID_DEPTH, MaterialSpec
 from terraprobe.sim.raster import Grid, merge_rects
 from terraprobe.types import SEMANTIC_CLASSES
@@ -45,6 +46,8 @@ class SimWorld:
     crust: Crust | None = None
     ramps: list = field(default_factory=list)  # (x0, y0, x1, y1, rise, axis)
     blocks: list = field(default_factory=list)  # (area, height, bounds (x0, y0, x1, y1))
+    floors: Floors | None = None  # the ground floors the camera ray-casts
+    floor_bodies: list[int] = field(default_factory=list)  # their mesh, with the GUI only
 
     def surface_height(self, x: float, y: float) -> float:
         """Nominal ground height (m) at (x, y): ramps and blocks; 0 elsewhere (pits included)."""
@@ -93,11 +96,14 @@ def _box(p, cid, centre, half, rgba=None, orn=(0, 0, 0, 1), visual=True):
     return p.createMultiBody(0, col, vis, list(centre), list(orn), useMaximalCoordinates=True, physicsClientId=cid)
 
 
-def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: np.random.Generator) -> SimWorld:
-    """Create every static body of ``mission.world`` in client ``cid``."""
+def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: np.random.Generator,
+                floor_mesh: bool = False) -> SimWorld:
+    """Create every static body of ``mission.world`` in client ``cid``; ``floor_mesh``: also a
+    textured mesh of the ground floors, for the GUI (the camera ray-casts them)."""
     world = mission.world
     sim = SimWorld(world=world)
-    tex_path = visuals.ground_texture_file(rng)
+    texture = visuals.ground_texture(rng)
+    tex_path = visuals.texture_file(texture)
     try:
         tex = p.loadTexture(tex_path, physicsClientId=cid)
     finally:
@@ -129,32 +135,29 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
         sim.terrain_bodies.add(body)
         return body
 
-    floors = []
+    top_of = np.array([0.0, 0.0, -VOID_DEPTH] + [-d for d in depths])  # m, by key: its box's top
     for r in merge_rects(keys, grid):
         (mx, my), (hx, hy) = r.centre, r.half
-        if r.key in (HARD, SOFT):
-            top = 0.0
-            spec = materials["soft" if r.key == SOFT else "hard"]
-        elif r.key == COLLAPSIBLE:
-            top = -VOID_DEPTH
-            spec = None
-        else:
-            top = -depths[r.key - PIT0]
-            spec = None
+        top = float(top_of[r.key])
+        spec = materials["soft" if r.key == SOFT else "hard"] if r.key in (HARD, SOFT) else None
         b = _box(p, cid, (mx, my, top - GROUND_THICKNESS / 2), (hx, hy, GROUND_THICKNESS / 2), visual=False)
         # TinyRenderer draws a body's collision shape when it has no visual; alpha 0 skips it
         p.changeVisualShape(b, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=cid)
         add_terrain(b, spec)
-        floors.append((r.x0, r.y0, r.x1, r.y1, top + 1e-4))
-    # the ground is seen through one textured mesh of small quads (fast to render); none at
-    # z = 0 under plants: their opaque undergrowth hides it (water does not) and TinyRenderer
-    # would pay for it. Floors below 0 stay: pits and voids have no walls, a camera may look
-    # into them from the side
+    # the camera ray-casts the ground floors (terraprobe.sim.ground_caster); none at z = 0 under
+    # plants, whose opaque undergrowth hides it (water does not). Floors below 0 stay: pits and
+    # voids have no walls, a camera may look into them from the side
     plant_areas = [pt.area for pt in world.patches if pt.cover == "plants"]
     raised = [rel.area for rel in world.relief if rel.kind in ("block", "ramp")]
-    covered = visuals.under_cover(plant_areas, margin=0.15, raised=raised)
-    V, I, UV = visuals.ground_mesh(floors, hidden=lambda x0, y0, x1, y1, z: z >= 0 and covered(x0, y0, x1, y1))
-    visuals._mesh_bodies(p, cid, V, I, (1, 1, 1, 1), UV, tex)
+    tops = top_of[keys]
+    heights = np.unique(tops)[::-1]
+    level = np.searchsorted(-heights, -tops).astype(np.int16)
+    level[(tops >= 0.0) & visuals.covered_cells(grid, plant_areas, margin=0.15, raised=raised)] = -1
+    sim.floors = Floors(grid, level, heights, texture, visuals.GROUND_TEX_TILE)
+    if floor_mesh:  # for the GUI's own view
+        rects = [(r.x0, r.y0, r.x1, r.y1, heights[r.key] + FLOOR_LIFT) for r in merge_rects(level, grid, skip=-1)]
+        V, I, UV = visuals.ground_mesh(rects, tex_tile=visuals.GROUND_TEX_TILE)
+        sim.floor_bodies = visuals._mesh_bodies(p, cid, V, I, (1, 1, 1, 1), UV, tex)
 
     # ---- collapsible crust ---------------------------------------------------------------
     collapsible = keys == COLLAPSIBLE

@@ -44,7 +44,11 @@ class NearestParams(BaseModel):
     footprint_radius: float = Field(default=0.35, ge=0, le=3.0)
     """Radius of the disk the standing robot occupies (m)."""
     stand_samples: int = Field(default=5, ge=1, le=50)
-    """Stand positions tried per ray, evenly across the reach band."""
+    """Stand positions tried per ray, evenly across the reach band less ``stand_margin``."""
+    stand_margin: float = Field(default=0.03, ge=0, le=0.5)
+    """Kept clear of each end of the reach band (m): a stand is a map cell centre (where a path
+    to it ends) at least this far inside the band, so the robot, which stops within a few cm of
+    where it was sent, stops in reach."""
     stand_angles_deg: list[float] = Field(
         default_factory=lambda: [0.0, -30.0, 30.0, -60.0, 60.0, -90.0, 90.0, -120.0, 120.0, -150.0, 150.0, 180.0],
         min_length=1,
@@ -143,7 +147,10 @@ class NearestProbePlanner(ProbePlanner):
         res = geo.resolution
 
         candidates = downsample(inset_cells(cells, p.inset, geo.resolution), p.spacing, geo.origin)
-        stands, owner = self._stands(candidates, robot_xy, rmin, rmax)
+        lo_r, hi_r = rmin + p.stand_margin, rmax - p.stand_margin
+        if lo_r > hi_r:  # a band narrower than the margins: its middle
+            lo_r = hi_r = 0.5 * (rmin + rmax)
+        stands, owner = self._stands(candidates, robot_xy, lo_r, hi_r, geo)
 
         # standability on a box around the candidates, grown by reach + footprint
         grow = rmax + p.footprint_radius + 2 * res
@@ -155,9 +162,9 @@ class NearestProbePlanner(ProbePlanner):
         in_box = (sij[:, 0] >= 0) & (sij[:, 0] < ok_mask.shape[0]) & (sij[:, 1] >= 0) & (sij[:, 1] < ok_mask.shape[1])
         valid = np.zeros(len(stands), dtype=bool)
         valid[in_box] = ok_mask[sij[in_box, 0], sij[in_box, 1]]
-        # the stand's own distance to the point must be in the band (cell rounding aside)
+        # the stand's own distance to the point must be in the band, the margins kept
         sep = np.linalg.norm(stands - candidates[owner], axis=1)
-        valid &= (sep >= rmin - 1e-9) & (sep <= rmax + 1e-9)
+        valid &= (sep >= lo_r - 1e-9) & (sep <= hi_r + 1e-9)
         if not valid.any():
             raise NoProbePointError(
                 f"nearest: none of the region's {len(candidates)} probe candidates (spacing {p.spacing} m) "
@@ -187,8 +194,10 @@ class NearestProbePlanner(ProbePlanner):
             distance=float(stand_dist[best]),
         )
 
-    def _stands(self, candidates: np.ndarray, robot: np.ndarray, rmin: float, rmax: float) -> tuple[np.ndarray, np.ndarray]:
-        """Candidate stand positions (K, 2) and the index of the point each one serves."""
+    def _stands(self, candidates: np.ndarray, robot: np.ndarray, rmin: float, rmax: float,
+                geo) -> tuple[np.ndarray, np.ndarray]:
+        """Candidate stand positions (K, 2) and the index of the point each one serves: the
+        sampled ones at the centres of their map cells, and the robot's own position."""
         p = self.params
         m = len(candidates)
         to_robot = robot - candidates
@@ -204,7 +213,7 @@ class NearestProbePlanner(ProbePlanner):
         rays = np.stack([u[:, None, 0] * ca - u[:, None, 1] * sa, u[:, None, 0] * sa + u[:, None, 1] * ca], axis=-1)
         stands = candidates[:, None, None, :] + rays[:, :, None, :] * dists[None, None, :, None]
         owner = np.broadcast_to(np.arange(m)[:, None, None], stands.shape[:3]).reshape(-1)
-        stands = stands.reshape(-1, 2)
+        stands = geo.cell_to_world(geo.world_to_cell(stands.reshape(-1, 2)))
         # the robot's own position, for points it can already reach
         here = np.flatnonzero((dist >= rmin) & (dist <= rmax))
         if len(here):

@@ -68,9 +68,26 @@ def test_nearest_point_faces_the_robot():
 
 def test_robot_already_in_reach_stays_put():
     cm, cells = setup()
-    target = NearestProbePlanner().plan(cells, (2.4, 0.0), (0.4, 0.8), cm)
+    # the nearest point is (3.175, -0.075): 0.679 m from (2.5, 0), inside [0.4, 0.8] less the
+    # 0.03 m margins
+    target = NearestProbePlanner().plan(cells, (2.5, 0.0), (0.4, 0.8), cm)
     assert target.distance == pytest.approx(0.0)
-    assert target.stand == pytest.approx((2.4, 0.0))
+    assert target.stand == pytest.approx((2.5, 0.0))
+
+
+def test_a_stand_on_the_edge_of_reach_moves_inside_it_to_a_cell_centre():
+    cm, cells = setup()
+    # from (2.4, 0) the point is 0.779 m away: in reach, but only 2.1 cm inside it
+    target = NearestProbePlanner().plan(cells, (2.4, 0.0), (0.4, 0.8), cm)
+    sx, sy = target.stand
+    d = np.hypot(target.point[0] - sx, target.point[1] - sy)
+    assert 0.43 - 1e-9 <= d <= 0.77 + 1e-9 and target.distance > 0.0
+    # a path to the stand ends at the centre of its cell, so the stand is one (0.05 m cells)
+    ij = cm.geometry.world_to_cell(np.array([[sx, sy]]))
+    assert cm.geometry.cell_to_world(ij)[0] == pytest.approx((sx, sy))
+    # without the margins the robot stays on the edge
+    edge = NearestProbePlanner(NearestParams(stand_margin=0.0)).plan(cells, (2.4, 0.0), (0.4, 0.8), cm)
+    assert edge.stand == pytest.approx((2.4, 0.0))
 
 
 def test_blocked_side_uses_another_side():

@@ -109,16 +109,6 @@ def test_ground_and_crust_under_plants_are_not_drawn_and_the_picture_is_the_same
     ])
     views = [((1.0, 0.0, 0.8), (2.8, 0.0, 0.0)), ((2.6, -1.8, 0.6), (2.6, 0.0, 0.0)), ((-0.5, -1.6, 0.7), (1.0, -1.6, 0.0))]
 
-    ground_mesh = visuals.ground_mesh
-    quads: list[int] = []
-
-    def counting_ground_mesh(*args, **kwargs):
-        out = ground_mesh(*args, **kwargs)
-        quads.append(len(out[1]) // 6)
-        return out
-
-    monkeypatch.setattr(visuals, "ground_mesh", counting_ground_mesh)
-
     def render_all():
         rig = make_rig(m, depth_noise=False)  # two renders of one view must agree exactly
         try:
@@ -126,19 +116,26 @@ def test_ground_and_crust_under_plants_are_not_drawn_and_the_picture_is_the_same
             crust = rig.world.crust.bodies
             alpha = {b: p.getVisualShapeData(b, physicsClientId=c)[0][7][3] for b in crust}
             x = {b: p.getBasePositionAndOrientation(b, physicsClientId=c)[0][0] for b in crust}
-            return [rig.render_view(eye, target) for eye, target in views], alpha, x, quads[-1]
+            floors = rig.world.floors
+            cx, _ = floors.grid.centres()
+            return [rig.render_view(eye, target) for eye, target in views], alpha, x, floors.level, cx
         finally:
             rig.close()
 
-    skipped, alpha, x, vertices = render_all()
+    skipped, alpha, x, level, cx = render_all()
     hidden = [b for b in alpha if alpha[b] == 0.0]
     # 0.2 m tiles: under the bush, those 5 cm clear of its edges (centres within [2.15, 3.05]
     # m); none on the bare patch
     assert hidden and all(2.15 <= x[b] <= 3.05 for b in hidden)
     assert all(alpha[b] == 1.0 for b in alpha if x[b] > 3.3)
+    # the 0.1 m ground cells at z = 0 under the grass that, grown by 0.15 m, lie inside it (their
+    # centres 0.2 m or more inside its edges) are not cast: x centres 0.25 .. 1.35 m, y centres
+    # -2.15 .. -1.45 m, 12 x 8 of its 16 x 12 cells; none under the bush (its ground is a void)
+    assert (level == -1).sum() == 12 * 8 and ((level == -1) <= (cx < 1.6)).all()
     monkeypatch.setattr(visuals, "under_cover", lambda *args, **kwargs: lambda *rect: False)
-    drawn, alpha_all, _, vertices_all = render_all()
-    assert all(a == 1.0 for a in alpha_all.values()) and vertices < vertices_all  # less drawn
+    monkeypatch.setattr(visuals, "covered_cells", lambda grid, *args, **kwargs: np.zeros((grid.nx, grid.ny), bool))
+    drawn, alpha_all, _, level_all, _ = render_all()
+    assert all(a == 1.0 for a in alpha_all.values()) and (level_all >= 0).all()  # everything drawn
     for f0, f1 in zip(skipped, drawn):
         assert np.array_equal(f0.rgb, f1.rgb)
         assert np.array_equal(f0.depth, f1.depth)
