@@ -6,7 +6,8 @@ camera renders in its own process, frames arrive 0.1 s after capture) over a sce
 water, rocks and a block ahead (median of ``repeats`` (5) runs of 4 simulated seconds).
 ``probe_sim_s``: simulated seconds one full probe takes (aim, press, hold, retract) on hard
 ground at 0.6 m (median). Also reported: ``physics_rtf`` (no camera) and ``frame_ms`` (one
-render of the present view in the rig's own process, ``camera_latency: 0``).
+render of the present view in the rig's own process, ``camera_latency: 0``: the median of five,
+after a first one that builds the per-pixel rays).
 Run: ``python -m terraprobe.benchmarks.sim_perf`` (or ``python benchmarks/sim_perf.py``).
 """
 
@@ -67,10 +68,13 @@ def run(repeats: int = 5) -> dict[str, float]:
         try:
             rig.set_velocity(0.4, 0.0)
             rig.step(2.0)
-            t0 = time.perf_counter()
+            rig.frame()  # the first frame builds the per-pixel rays and shading tables
+            times = []
             for _ in range(5):
+                t0 = time.perf_counter()
                 rig.frame()
-            frame_ms.append((time.perf_counter() - t0) / 5 * 1000)
+                times.append(time.perf_counter() - t0)
+            frame_ms.append(statistics.median(times) * 1000)
         finally:
             rig.close()
         rig = _rig()

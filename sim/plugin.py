@@ -29,7 +29,7 @@ class PybulletRigFactory:
         camera_latency: float = Field(0.1, ge=0.0, le=2.0)
         #: forked processes rendering the camera's captures in turn beside the physics (0: in
         #: the rig's own process, as with the GUI or where fork is unavailable)
-        camera_processes: int = Field(3, ge=0, le=8)
+        camera_processes: int = Field(1, ge=0, le=8)
         force_noise_std: float = Field(0.0, ge=0.0, le=50.0)  # N, noise on raw tip samples
         press_factor: float = Field(1.1, ge=1.0, le=2.0)  # press force limit / f_hard
         hold_time: float = Field(1.0, gt=0.0, le=10.0)  # s, hold before "hold complete"
