@@ -1,4 +1,4 @@
-"""The simulated RGB-D camera: a RealSense D435-like pinhole rendered by pybullet's TinyRenderer.
+"""The simulated RGB-D camera: a RealSense D435-like pinhole, rendered by pybullet's TinyRenderer and a ground ray-caster.
 
 Intrinsics come from the D435 colour field of view, 69 x 42 deg (``HFOV_DEG``, ``VFOV_DEG``):
 ``fx = W / 2 / tan(HFOV / 2)``, ``fy = H / 2 / tan(VFOV / 2)``, and the principal point where

@@ -10,11 +10,12 @@ mapper places it where it was taken.
 
 Rendering runs beside the physics: processes forked from the rig (``processes``, taking the
 captures in turn) each hold a copy of the world, pose the robot from a snapshot and render it
-with TinyRenderer while the rig steps on (the other CPU cores do the camera, as a camera's own
-hardware would). They also add the depth noise, drawn from a generator keyed by the capture
-number (:func:`noise_rng`), and the truth classes, so the frames depend neither on timing nor on
-which process rendered them: the forked renderers and the in-process one (``processes`` 0, or
-where ``fork`` is unavailable) give identical frames (tests/sim/test_camera_stream.py).
+(:class:`terraprobe.sim.camera.FrameRenderer`) while the rig steps on (another CPU core does the
+camera, as a camera's own hardware would). They also add the depth noise, drawn from a
+generator keyed by the capture number (:func:`noise_rng`), and the truth classes, so the
+frames depend neither on timing nor on which process rendered them: the forked renderers and
+the in-process one (``processes`` 0, or where ``fork`` is unavailable) give identical frames
+(tests/sim/test_camera_stream.py).
 
 The in-process renderer has to render every capture at its instant (the state it shows passes).
 The forked ones render a capture at once only while someone is asking for frames (when

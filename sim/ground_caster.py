@@ -10,11 +10,11 @@ optical depth. The first floor a ray meets whose cell holds that floor is what t
 
 The colour is TinyRenderer's, worked out from its shader: a texel is sampled nearest, at column
 ``int(u S)`` and row ``int((1 - v) S)`` of the ``S x S`` texture, with ``(u, v)`` the position
-in the texture tile (``tile`` m, aligned to the map origin), and scaled by the shader's light
+in the texture tile (``tile`` m squares from the map origin), and scaled by the shader's light
 intensity for an upward normal, ``0.6 + min(0.35 l_z + 0.05 l_z^2, 0.4)`` for the unit light
 direction ``l`` (pybullet's default points along (-50, 30, 100)), truncated to an integer.
 The rest of the world (plants, water, relief, crust tiles, the robot) is still rasterised by
-TinyRenderer and the two are merged by depth (:func:`terraprobe.sim.camera.render_arrays`);
+TinyRenderer and the two are merged by depth (:meth:`terraprobe.sim.camera.FrameRenderer.arrays`);
 tests/sim/test_ground_caster.py compares the result with TinyRenderer drawing the floors itself.
 """
 
@@ -92,7 +92,8 @@ class Floors:
                 np.copyto(ty, uy, where=hit)
                 rays = np.flatnonzero(on)
             else:
-                depth[rays[hit]], tx[rays[hit]], ty[rays[hit]] = t[hit], ux[hit], uy[hit]
+                idx = rays[hit]
+                depth[idx], tx[idx], ty[idx] = t[hit], ux[hit], uy[hit]
                 rays = rays[on]
         S = self.texture.shape[0]
         col = np.minimum(((tx - np.floor(tx)) * S).astype(np.intp), S - 1)

@@ -4,7 +4,9 @@
   collapsible, one key per pit depth; later patches over earlier) and merged into static boxes
   whose tops are at z = 0. Soft boxes carry pybullet contact stiffness/damping; pits are holes
   with a floor box at ``-depth``; collapsible cells are a void (floor at ``-VOID_DEPTH``) under
-  the crust of :mod:`terraprobe.sim.crust`.
+  the crust of :mod:`terraprobe.sim.crust`. The boxes are not drawn: the camera ray-casts
+  their tops from the same raster (:class:`terraprobe.sim.ground_caster.Floors`, textured),
+  and only the GUI gets a mesh of them.
 * Relief: ``ramp`` a tilted slab whose top rises ``rise`` along ``axis`` across the box,
   ``block`` boxes of ``height`` over the rasterised area, ``rocks`` a seeded field of spheres and
   boxes up to ``height`` (batched per size with ``batchPositions``). Relief is rigid.
