@@ -8,8 +8,9 @@
    itself and nothing outside the map, with the point at a horizontal distance inside the arm's
    ``reach`` band. Stands are sampled on the ray from the point toward the robot and on rays
    turned from it by ``stand_angles_deg`` (all round by default, so a blocked near side leaves the
-   far sides), at ``stand_samples`` distances across the band, plus the
-   robot's own position when the point already lies in reach of it.
+   far sides), at ``stand_samples`` distances across the band less ``stand_margin`` at each end,
+   each moved to the centre of its map cell (where a path to it ends), plus the robot's own
+   position when the point already lies in reach of it.
 3. The paper chooses the point nearest to the robot: ``metric: euclidean`` (default) ranks points
    by straight-line distance from the robot to the point and stands the robot at the valid stand
    nearest to it. ``metric: path`` ranks every (point, stand) pair by the planner cost of reaching

@@ -1,0 +1,92 @@
+"""approach: it stops in reach of the probe point, and gives up at its stand when that is not.
+
+A 4 m x 2 m open map at 0.05 m, reach [0.4, 0.7] m, the probe point at (2.0, 1.0); the real
+``dijkstra`` plans on a costmap built by hand, and the rig is a stand-in that stays where the test
+puts it (the approach's command is recorded, not carried out).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import py_trees
+import pytest
+
+from terraprobe.plugin_manager import load_registry
+from terraprobe.plugins.planners import DijkstraPlanner
+from terraprobe.plugins_api import PluginContext, ProbeTarget
+from terraprobe.schema import Mission
+from terraprobe.services import MissionServices
+from terraprobe.terrain import Costmap, GridGeometry, TerrainMapper
+from terraprobe.types import Pose2D, RobotState
+
+RES = 0.05
+POINT = (2.0, 1.0)
+
+
+class Rig:
+    def __init__(self, xy) -> None:
+        self.time = 0.0
+        self.xy = xy
+        self.command = None
+
+    def state(self) -> RobotState:
+        return RobotState(Pose2D(*self.xy, 0.0), 0.45, 0.0, 0.0, 0.0, self.time)
+
+    def set_velocity(self, forward: float, yaw_rate: float) -> None:
+        self.command = (forward, yaw_rate)
+
+    def stop(self) -> None:
+        self.command = (0.0, 0.0)
+
+
+class HandMadeMap(MissionServices):
+    cm: Costmap | None = None
+
+    def costmap(self) -> Costmap:
+        return self.cm
+
+
+def _approach(robot_xy, stand):
+    py_trees.blackboard.Blackboard.clear()
+    mission = Mission.model_validate({
+        "terraprobe": 1, "name": "approach", "world": {"bounds": [0.0, 0.0, 4.0, 2.0]},
+        "goal": {"position": [3.5, 1.0]}, "probing": {"reach": [0.4, 0.7]},
+    })
+    geo = GridGeometry.from_bounds((0.0, 0.0, 4.0, 2.0), RES)
+    z = np.zeros(geo.shape, dtype=bool)
+    rig = Rig(robot_xy)
+    services = HandMadeMap(mission=mission, rig=rig, mapper=TerrainMapper.from_mission(mission), segmenter=None,
+                           path_planner=DijkstraPlanner(), probe_planner=None, force_sensor=None)
+    services.cm = Costmap(geo, np.ones(geo.shape, dtype=np.float32), z, z.copy(), z.copy())
+    context = PluginContext(mission=mission, services=services)
+    behaviour = load_registry(autoload=False).get("behaviour", "approach").factory("approach", {}, context)
+    writer = py_trees.blackboard.Client(name="test", namespace="/mission")
+    writer.register_key("target", access=py_trees.common.Access.WRITE)
+    writer.target = ProbeTarget(point=POINT, stand=stand, distance=float(np.hypot(stand[0] - robot_xy[0], stand[1] - robot_xy[1])))
+    behaviour.initialise()
+    return behaviour, rig
+
+
+def test_in_reach_and_facing_is_success():
+    approach, rig = _approach((1.45, 1.0), (1.45, 1.0))  # 0.55 m from the point, facing it
+    assert approach.update() == py_trees.common.Status.SUCCESS
+    assert rig.command == (0.0, 0.0) and "in reach" in approach.feedback_message
+    py_trees.blackboard.Blackboard.clear()
+
+
+def test_at_its_stand_but_out_of_reach_it_fails_instead_of_circling():
+    # a stand 0.72 m from the point (beyond the 0.7 m reach); the path to it ends at the centre of
+    # its cell (1.275, 1.025), 0.0112 m from the robot standing at (1.28, 1.035)
+    approach, rig = _approach((1.28, 1.035), (1.28, 1.0))
+    assert approach.update() == py_trees.common.Status.FAILURE
+    message = approach.feedback_message
+    assert message.startswith("at the stand (") and message.endswith("but 0.72 m from the probe point (reach 0.4-0.7 m)")
+    assert approach._path[-1] == pytest.approx((1.275, 1.025))
+    py_trees.blackboard.Blackboard.clear()
+
+
+def test_on_the_way_to_its_stand_it_walks():
+    approach, rig = _approach((0.5, 1.0), (1.45, 1.0))  # 1.5 m from the point
+    assert approach.update() == py_trees.common.Status.RUNNING
+    assert rig.command is not None and rig.command[0] > 0.0
+    py_trees.blackboard.Blackboard.clear()
