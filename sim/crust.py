@@ -59,19 +59,15 @@ class Crust:
         cells = {b: (int(i), int(j)) for b, (i, j) in zip(bodies, ij)}
         return cls(p, cid, bodies, float(spec.capacity), cells=cells)
 
-    def hide(self, hidden, size: float) -> int:
-        """Stop drawing the tiles (``size`` m squares) for which ``hidden(x0, y0, x1, y1)`` is
-        True (see :func:`terraprobe.sim.visuals.under_cover`); returns how many. Under an opaque
-        cover the tiles never show, whole or broken, yet TinyRenderer would rasterise each of
-        them every frame (~15 ms under the paper mission's bush)."""
-        count = 0
-        h = size / 2
-        for b in self.bodies:
-            x, y, _ = self.p.getBasePositionAndOrientation(b, physicsClientId=self.cid)[0]
-            if hidden(x - h, y - h, x + h, y + h):
-                self.p.changeVisualShape(b, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=self.cid)
-                count += 1
-        return count
+    def hide(self, mask) -> int:
+        """Stop drawing the tiles where ``mask`` (one bool per tile, in the order they were
+        built) is True; returns how many. Under an opaque cover the tiles never show, whole or
+        broken, yet TinyRenderer would rasterise each of them every frame (~15 ms under the
+        paper mission's bush)."""
+        hidden = [b for b, h in zip(self.bodies, mask) if h]
+        for b in hidden:
+            self.p.changeVisualShape(b, -1, rgbaColor=[1, 1, 1, 0], physicsClientId=self.cid)
+        return len(hidden)
 
     def update(self, contact_loads: dict[int, float], dt: float) -> list[int]:
         """Filter this step's loads (tile body -> N); remove and return the tiles that gave way."""

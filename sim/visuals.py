@@ -97,25 +97,6 @@ def covered_cells(grid, areas, margin: float = 0.15, raised=()) -> np.ndarray:
     return out
 
 
-def under_cover(areas, margin: float = 0.05, raised=()):
-    """``hidden(x0, y0, x1, y1)``: whether a rectangle grown by ``margin`` m lies within one of
-    the convex ``areas`` (``contains(x, y)``), i.e. under an opaque cover's sheet, which is made
-    of whole 5 cm cells and may fall short of the area's edge by less than the margin. A
-    rectangle whose grown box meets the bounding box of one of the ``raised`` areas (blocks and
-    ramps: the sheet steps up over them and leaves gaps at their edges) is never hidden."""
-    boxes = [a.bounds() for a in raised]
-
-    def hidden(x0: float, y0: float, x1: float, y1: float) -> bool:
-        gx0, gy0, gx1, gy1 = x0 - margin, y0 - margin, x1 + margin, y1 + margin
-        if any(gx0 < bx1 and bx0 < gx1 and gy0 < by1 and by0 < gy1 for bx0, by0, bx1, by1 in boxes):
-            return False
-        cx = np.array([gx0, gx1, gx1, gx0])
-        cy = np.array([gy0, gy0, gy1, gy1])
-        return any(bool(np.all(area.contains(cx, cy))) for area in areas)
-
-    return hidden
-
-
 def _splits(a: float, b: float, cell: float) -> list[float]:
     inner = np.arange(np.floor(a / cell) + 1, np.ceil(b / cell)) * cell
     inner = inner[(inner > a + 1e-9) & (inner < b - 1e-9)]

@@ -176,6 +176,10 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
         sim.crust = Crust.build(p, cid, pos, CRUST_TILE_SIZE, CRUST_THICKNESS, spec, tex)
         for b in sim.crust.bodies:
             sim.terrain_bodies.add(b)
+        # tiles 5 cm inside a plant sheet's reach sit at its own height and never show
+        tiles = Grid(grid.x0, grid.y0, CRUST_TILE_SIZE, padded.shape[0] // k, padded.shape[1] // k)
+        under = visuals.covered_cells(tiles, plant_areas, margin=0.05, raised=raised)
+        sim.crust.hide(under[blocks[:, 0], blocks[:, 1]])
 
     # ---- relief ---------------------------------------------------------------------------
     for k, rel in enumerate(world.relief):
@@ -243,8 +247,6 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
             for rgba, (V, I) in zip(visuals.PLANT_GREENS, visuals.plant_blades(patch.area, rng, sim.surface_height)):
                 for b in visuals._mesh_bodies(p, cid, V, I, rgba):
                     sim.body_class[b] = plants
-    if sim.crust is not None:  # tiles 5 cm inside the sheet's reach: they sit at its own height
-        sim.crust.hide(visuals.under_cover(plant_areas, margin=0.05, raised=raised), CRUST_TILE_SIZE)
     return sim
 
 

@@ -15,35 +15,11 @@ from terraprobe.plugin_manager import load_registry
 from terraprobe.plugins.planners import DijkstraPlanner
 from terraprobe.plugins_api import PluginContext, ProbeTarget
 from terraprobe.schema import Mission
-from terraprobe.services import MissionServices
 from terraprobe.terrain import Costmap, GridGeometry, TerrainMapper
-from terraprobe.types import Pose2D, RobotState
+from tests.core.stand_ins import HandMadeMap, StandInRig
 
 RES = 0.05
 POINT = (2.0, 1.0)
-
-
-class Rig:
-    def __init__(self, xy) -> None:
-        self.time = 0.0
-        self.xy = xy
-        self.command = None
-
-    def state(self) -> RobotState:
-        return RobotState(Pose2D(*self.xy, 0.0), 0.45, 0.0, 0.0, 0.0, self.time)
-
-    def set_velocity(self, forward: float, yaw_rate: float) -> None:
-        self.command = (forward, yaw_rate)
-
-    def stop(self) -> None:
-        self.command = (0.0, 0.0)
-
-
-class HandMadeMap(MissionServices):
-    cm: Costmap | None = None
-
-    def costmap(self) -> Costmap:
-        return self.cm
 
 
 def _approach(robot_xy, stand):
@@ -54,7 +30,7 @@ def _approach(robot_xy, stand):
     })
     geo = GridGeometry.from_bounds((0.0, 0.0, 4.0, 2.0), RES)
     z = np.zeros(geo.shape, dtype=bool)
-    rig = Rig(robot_xy)
+    rig = StandInRig(robot_xy)
     services = HandMadeMap(mission=mission, rig=rig, mapper=TerrainMapper.from_mission(mission), segmenter=None,
                            path_planner=DijkstraPlanner(), probe_planner=None, force_sensor=None)
     services.cm = Costmap(geo, np.ones(geo.shape, dtype=np.float32), z, z.copy(), z.copy())

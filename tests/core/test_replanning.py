@@ -15,23 +15,10 @@ from terraprobe.plugin_manager import load_registry
 from terraprobe.plugins.planners import DijkstraPlanner
 from terraprobe.plugins_api import PluginContext
 from terraprobe.schema import Mission
-from terraprobe.services import MissionServices
 from terraprobe.terrain import Costmap, GridGeometry, TerrainMapper
-from terraprobe.types import Pose2D, RobotState
+from tests.core.stand_ins import HandMadeMap, StandInRig
 
 RES = 0.05
-
-
-class Rig:
-    def __init__(self) -> None:
-        self.time = 0.0
-        self.xy = (0.5, 1.0)
-
-    def state(self) -> RobotState:
-        return RobotState(Pose2D(*self.xy, 0.0), 0.45, 0.0, 0.0, 0.0, self.time)
-
-    def stop(self) -> None:
-        pass
 
 
 class CountingDijkstra(DijkstraPlanner):
@@ -40,15 +27,6 @@ class CountingDijkstra(DijkstraPlanner):
     def plan(self, costmap, start, goal):
         self.calls += 1
         return super().plan(costmap, start, goal)
-
-
-class HandMadeMap(MissionServices):
-    """Services whose costmap is the test's own."""
-
-    cm: Costmap | None = None
-
-    def costmap(self) -> Costmap:
-        return self.cm
 
 
 @pytest.fixture()
@@ -60,7 +38,7 @@ def setup():
     })
     geo = GridGeometry.from_bounds((0.0, 0.0, 4.0, 2.0), RES)
     z = np.zeros(geo.shape, dtype=bool)
-    rig = Rig()
+    rig = StandInRig()
     planner = CountingDijkstra()
     services = HandMadeMap(mission=mission, rig=rig, mapper=TerrainMapper.from_mission(mission), segmenter=None,
                            path_planner=planner, probe_planner=None, force_sensor=None)

@@ -132,7 +132,6 @@ def test_ground_and_crust_under_plants_are_not_drawn_and_the_picture_is_the_same
     # centres 0.2 m or more inside its edges) are not cast: x centres 0.25 .. 1.35 m, y centres
     # -2.15 .. -1.45 m, 12 x 8 of its 16 x 12 cells; none under the bush (its ground is a void)
     assert (level == -1).sum() == 12 * 8 and ((level == -1) <= (cx < 1.6)).all()
-    monkeypatch.setattr(visuals, "under_cover", lambda *args, **kwargs: lambda *rect: False)
     monkeypatch.setattr(visuals, "covered_cells", lambda grid, *args, **kwargs: np.zeros((grid.nx, grid.ny), bool))
     drawn, alpha_all, _, level_all, _ = render_all()
     assert all(a == 1.0 for a in alpha_all.values()) and (level_all >= 0).all()  # everything drawn
