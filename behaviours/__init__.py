@@ -7,6 +7,7 @@ from terraprobe.hookspecs import hookimpl
 
 @hookimpl
 def terraprobe_behaviours():
+    from terraprobe.behaviours.baselines import PeriodicProbePoint, RevealTruth
     from terraprobe.behaviours.conditions import ArmStowed, FootprintSafe, GoalReached, HasPath, RegionUnprobed
     from terraprobe.behaviours.motion import Approach, FollowPath, Pause, Resume, Stop
     from terraprobe.behaviours.perception import DetectQuestionable, Perceive
@@ -33,6 +34,8 @@ def terraprobe_behaviours():
         "footprint-safe": FootprintSafe,
         "arm-stowed": ArmStowed,
         "region-unprobed": RegionUnprobed,
+        "periodic-probe-point": PeriodicProbePoint,
+        "reveal-truth": RevealTruth,
     }
 
 

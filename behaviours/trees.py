@@ -4,6 +4,9 @@
 collapsibility lies ahead, approach it, pause, probe, estimate C, update the map and replan; else
 follow the path. ``vision-only`` is the same without probing (the paper's "without probing"):
 it trusts what the camera sees. ``cautious`` never probes and never enters questionable ground.
+``periodic`` and ``oracle`` are the mission benchmark's baselines (docs/benchmark.md): probing
+every 2 m along the path whatever the camera sees, trusting it in between; and planning on the
+true collapsibility of every region the map holds, which no real robot knows.
 """
 
 from __future__ import annotations
@@ -80,4 +83,42 @@ def cautious_tree(params: Any = None, context: Any = None) -> dict[str, Any]:
     return tree
 
 
-TREES = {"default": default_tree, "vision-only": vision_only_tree, "cautious": cautious_tree}
+def periodic_tree(params: Any = None, context: Any = None) -> dict[str, Any]:
+    """Probe every 2 m along the path (the prior work the paper contrasts with); trust vision
+    between probes. A probe landing in a region fuses its C into that region; one on plain
+    ground only records the reading."""
+    probe = {
+        "sequence": "periodic-probe",
+        "children": [
+            "periodic-probe-point",
+            {"timeout": "approach-timeout", "duration": 30.0, "child": "approach"},
+            "pause",
+            {"timeout": "probe-timeout", "duration": 20.0, "child": "probe"},
+            "estimate-collapsibility",
+            {"failure_is_success": "apply-if-region", "child": "update-map"},
+            "retract-arm",
+            "resume",
+        ],
+    }
+    follow = {"behaviour": "follow-path", "with": {"trust_vision": True}}
+    tree = _mission(follow, probing=False)
+    nav = tree["children"][1]["children"]
+    nav[-1] = {"selector": "probe-or-follow", "children": [probe, follow]}
+    return tree
+
+
+def oracle_tree(params: Any = None, context: Any = None) -> dict[str, Any]:
+    """Plan on the true collapsibility of every region as soon as the map holds it (simulated
+    rigs only): the best path a robot with this camera could take, the benchmark's reference."""
+    tree = _mission("follow-path", probing=False)
+    tree["children"][1]["children"].insert(1, "reveal-truth")
+    return tree
+
+
+TREES = {
+    "default": default_tree,
+    "vision-only": vision_only_tree,
+    "cautious": cautious_tree,
+    "periodic": periodic_tree,
+    "oracle": oracle_tree,
+}

@@ -47,17 +47,35 @@ def build_parser() -> argparse.ArgumentParser:
     tree.add_argument("--dot", action="store_true", help="print Graphviz dot")
     tree.add_argument("--tree", default=None, help="show this registered tree instead of the mission's")
 
-    bench = sub.add_parser("bench", help="benchmarks", description="Benchmarks: 'perf' (speed figures), 'missions' (success, falls, probes).")
+    bench = sub.add_parser("bench", help="benchmarks", description="Benchmarks: 'perf' (speed figures), 'missions' (success, falls, probes; bundled or generated), 'generate' (scenarios alone).")
     bsub = bench.add_subparsers(dest="bench_verb", required=True, metavar="SUITE")
     perf = bsub.add_parser("perf", help="performance figures, one JSON object", description="Performance figures (medians over repeated runs) as one JSON object.")
     perf.add_argument("--json", action="store_true", help="print only the JSON object (default prints it too)")
     perf.add_argument("--only", default=None, help="comma-separated suites: terrain,plan,segment,sim,mission")
     perf.add_argument("--repeats", type=int, default=None, help="repeats per figure (default: each suite's own)")
-    bm = bsub.add_parser("missions", help="run bundled missions and tabulate outcomes", description="Run missions (default: every bundled one) and report success, falls, probes, time.")
+    bm = bsub.add_parser(
+        "missions", help="run missions and tabulate outcomes",
+        description="Run missions (default: every bundled one) against their expect: sections; or, with --generate N, "
+                    "generate N scenarios and run each under every policy (docs/benchmark.md), writing results.json, "
+                    "runs.csv and results.png to --out.")
     bm.add_argument("missions", nargs="*", metavar="MISSION")
     bm.add_argument("--tree", default=None, help="run every mission with this registered tree")
     bm.add_argument("--json", action="store_true", help="print JSON")
-    bm.add_argument("--out", default="out/bench-missions", help="folder for the per-mission outputs")
+    bm.add_argument("--out", default=None, help="output folder (default: out/bench-missions, or out/bench-<family>-<seed> with --generate)")
+    gen_opts = bm.add_argument_group("generated batches")
+    gen_opts.add_argument("--generate", type=int, default=None, metavar="N", help="generate N scenarios and run them under the policies")
+    gen_opts.add_argument("--policies", default=None, help="comma-separated policies (default: default,vision-only,geometry-only,periodic,oracle)")
+    gen_opts.add_argument("--workers", type=int, default=None, help="local worker processes (default: every core)")
+    gen_opts.add_argument("--scheduler", default=None, metavar="ADDR", help="run on the Dask cluster at ADDR (tcp://host:8786) instead of locally")
+    gen_opts.add_argument("--resume", action="store_true", help="go on with the batch in --out, redoing no finished run")
+    gen_opts.add_argument("--report-only", action="store_true", help="run nothing: tabulate the runs in --out so far, over the scenarios every policy has finished")
+    gen_opts.add_argument("--wall-limit", type=float, default=900.0, metavar="S", help="wall-clock seconds one run may take before it is recorded as error (default 900)")
+    _scenario_options(gen_opts)
+    gen = bsub.add_parser("generate", help="write generated scenarios as mission files",
+                          description="Write N seeded scenarios as mission files (plus scenarios.json with their ground truth).")
+    gen.add_argument("n", type=int, metavar="N")
+    gen.add_argument("--out", required=True, help="folder for the mission files")
+    _scenario_options(gen)
 
     train = sub.add_parser("train-segmenter", help="train the learned segmenter on rendered frames", description="Render frames with the pybullet rig and train the learned segmenter; writes its weights.")
     train.add_argument("--out", required=True, help="weights file to write (.pt)")
@@ -65,6 +83,13 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--epochs", type=int, default=36, help="training epochs")
     train.add_argument("--seed", type=int, default=0, help="seed for scenes, views and the network")
     return parser
+
+
+def _scenario_options(group) -> None:
+    group.add_argument("--seed", type=int, default=0, help="batch seed: the same seed writes the same files (default 0)")
+    group.add_argument("--family", default="paper", choices=("paper", "corridors", "unsolvable"), help="scenario family (default paper)")
+    group.add_argument("--sizes", default="10,60", metavar="MIN,MAX", help="course lengths in m, drawn uniformly (default 10,60)")
+    group.add_argument("--segmenter", default="hsv", help="the scenarios' segmenter (default hsv)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -164,8 +189,25 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         figures = perf(only, args.repeats, progress)
         print(json.dumps(figures, indent=None if args.json else 2, sort_keys=False))
         return EXIT_OK
+    if args.bench_verb == "generate":
+        from terraprobe.benchmarks.mission_bench import cmd_generate
+
+        return cmd_generate(args)
+    if args.generate is not None:
+        from terraprobe.benchmarks.mission_bench import cmd_missions_generated
+
+        if args.missions or args.tree:
+            print("terraprobe bench missions: --generate takes no MISSION and no --tree (use --policies)", file=sys.stderr)
+            return EXIT_INVALID
+        args.out = args.out or f"out/bench-{args.family}-{args.seed}"
+        try:
+            return cmd_missions_generated(args)
+        except (ValueError, FileExistsError) as exc:
+            print(f"terraprobe bench missions: {exc}", file=sys.stderr)
+            return EXIT_INVALID
     from terraprobe.bench_missions import run_missions
 
+    args.out = args.out or "out/bench-missions"
     return run_missions(args)
 
 

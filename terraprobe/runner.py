@@ -196,21 +196,22 @@ class MissionRunner:
         fall = self.rig.fall()
         if fall is not None:
             self.falls.append({"t": round(fall.stamp, 2), "reason": fall.reason, "at": [round(v, 2) for v in fall.position]})
-            return self._end("fell", fall.reason)
+            return self.end("fell", fall.reason)
         if self.services.abort_reason is not None:
-            return self._end("aborted", self.services.abort_reason)
+            return self.end("aborted", self.services.abort_reason)
         if status == py_trees.common.Status.SUCCESS and self._goal_distance() <= self.mission.goal.tolerance:
-            return self._end("reached", "goal reached")
+            return self.end("reached", "goal reached")
         if self.services.no_path_reason is not None:
             self._no_path_ticks += 1
             if self._no_path_ticks >= NO_PATH_TICKS:
-                return self._end("no_path", f"no path to the goal: {self.services.no_path_reason}")
+                return self.end("no_path", f"no path to the goal: {self.services.no_path_reason}")
         else:
             self._no_path_ticks = 0
         if self.rig.time >= self.mission.limits.sim_time:
-            return self._end("timeout", f"sim time limit {self.mission.limits.sim_time:.0f} s reached")
+            return self.end("timeout", f"sim time limit {self.mission.limits.sim_time:.0f} s reached")
 
-    def _end(self, outcome: str, reason: str) -> None:
+    def end(self, outcome: str, reason: str) -> None:
+        """End the mission now with ``outcome``: stop the robot, retract the arm, halt the tree."""
         self.outcome = outcome
         self.reason = reason
         if self.rig is not None:
