@@ -38,8 +38,9 @@ MET_DISTANCE_M = 1.5
 #: Names of the subtrees whose ticks count as probing time (approach, pause, press, retract).
 PROBING_SUBTREES = frozenset({"probe-or-avoid", "periodic-probe"})
 DEFAULT_WALL_LIMIT_S = 900.0
-#: s a pool child gets beyond its own limit to report before it is killed.
-KILL_GRACE_S = 30.0
+#: s past its limit after which a pool child still running (stuck inside one tick, where the tick
+#: loop's own check cannot see it) dumps its threads' stacks and exits; the pool kills it at twice.
+HANG_GRACE_S = 15.0
 RESULTS_FILE = "runs.jsonl"
 
 
@@ -188,7 +189,7 @@ def _child(spec: RunSpec, conn, dump_path: str) -> None:
     os.dup2(log, 1)
     os.dup2(log, 2)
     dump = open(dump_path, "w")
-    faulthandler.dump_traceback_later(spec.wall_limit_s, exit=True, file=dump)
+    faulthandler.dump_traceback_later(spec.wall_limit_s + HANG_GRACE_S, exit=True, file=dump)
     try:
         conn.send(run_one(spec))
     finally:
@@ -218,6 +219,8 @@ def run_pool(specs: Sequence[RunSpec], workers: int, on_row: Callable[[dict[str,
              on_start: Callable[[RunSpec, int], None] | None = None, max_attempts: int = 2) -> PoolStats:
     """Run ``specs`` in up to ``workers`` child processes, one process a run; ``on_row`` gets
     each row as its run ends (in the order they end)."""
+    import terraprobe.loader, terraprobe.plugin_manager, terraprobe.runner  # noqa: E401,F401 - forked children inherit them
+
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
     ctx = multiprocessing.get_context(method)
     queue = list(specs)[::-1]
@@ -250,7 +253,7 @@ def run_pool(specs: Sequence[RunSpec], workers: int, on_row: Callable[[dict[str,
                         row = r.conn.recv()
                     except (EOFError, OSError):
                         row = None
-                if row is None and r.process.is_alive() and now - r.started <= r.spec.wall_limit_s + KILL_GRACE_S:
+                if row is None and r.process.is_alive() and now - r.started <= r.spec.wall_limit_s + 2 * HANG_GRACE_S:
                     continue
                 if row is None and r.process.is_alive():
                     r.process.kill()
@@ -360,7 +363,11 @@ def run_batch(specs: Sequence[RunSpec], out_dir: str | Path, *, workers: int | N
 def _progress_bar(total: int, done: int, enabled: bool):
     if not enabled:
         return None
-    from tqdm import tqdm
+    try:
+        from tqdm import tqdm
+    except ImportError:  # the bench extra is missing: rows still print as they end
+        print("(pip install 'terraprobe[bench]' for a progress bar)", file=sys.stderr)
+        return None
 
     tqdm.monitor_interval = 0  # no monitor thread in a process that forks its runs
     return tqdm(total=total, initial=done, unit="run", desc="batch", file=sys.stderr, dynamic_ncols=True)

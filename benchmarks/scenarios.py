@@ -24,8 +24,8 @@ Families (defined before any result was looked at; see docs/benchmark.md):
 
 Solvability is decided on the ground truth, not assumed: lethal cells (collapsible and pit
 ground, blocks, rock fields, the world's edge) are inflated by the robot's clearance
-(:data:`CLEARANCE_M`) on a 0.1 m raster and the start is joined to the goal by an 8-connected
-search; a ``paper`` or ``corridors`` draw without a way is drawn again (the next draw of the
+(:data:`CLEARANCE_M`) on a 0.1 m raster and the start is joined to the goal by a
+search (moves of up to three cells); a ``paper`` or ``corridors`` draw without a way is drawn again (the next draw of the
 same generator), an ``unsolvable`` draw with one likewise. The shortest way, string-pulled on
 the same raster, is the scenario's ``oracle_path_m`` (SPL's reference length).
 """
@@ -178,8 +178,8 @@ class _Draw:
         x = float(rng.uniform(0.35 * L, 0.65 * L))
         depth_along = float(rng.uniform(1.5, 3.0))
         n = int(rng.integers(2, 5))
-        cuts = np.sort(rng.uniform(-HALF_WIDTH_M + 1.0, HALF_WIDTH_M - 1.0, n - 1))
-        edges = [-HALF_WIDTH_M, *[float(c) for c in cuts], HALF_WIDTH_M]
+        cuts = self._slots(n - 1, -HALF_WIDTH_M + 1.0, HALF_WIDTH_M - 1.0, 1.0)
+        edges = [-HALF_WIDTH_M, *cuts, HALF_WIDTH_M]
         for k, (y0, y1) in enumerate(zip(edges[:-1], edges[1:])):
             cover = "plants" if rng.random() < 0.6 else "water"
             ground = LETHAL_GROUND[int(rng.integers(0, 2))] if cover == "plants" else "pit"
@@ -233,10 +233,18 @@ def truth_grid(world: dict[str, Any], clearance: float = CLEARANCE_M,
     return TruthGrid((x0, y0), resolution, blocked)
 
 
+#: Moves of the truth search: every (di, dj) with |di|, |dj| <= 3 in lowest terms (one of each
+#: +- pair). Their headings are 18 deg or less apart, so a grid path is at most ~1 % longer than
+#: the straight line it stands for; string pulling then takes the raster's corners off.
+MOVES: tuple[tuple[int, int], ...] = tuple(
+    (di, dj) for di in range(0, 4) for dj in range(-3, 4)
+    if math.gcd(di, abs(dj)) == 1 and (di > 0 or dj > 0)
+)
+
+
 def shortest_safe_path(grid: TruthGrid, start: Sequence[float], goal: Sequence[float]) -> np.ndarray | None:
-    """The shortest 8-connected way (N, 2 points, m) from ``start`` to ``goal`` over free cells,
-    string-pulled (a point is dropped while the straight segment past it stays free); None when
-    the cells are joined by no way."""
+    """The shortest way (N, 2 points, m) from ``start`` to ``goal`` over free cells (moves of
+    :data:`MOVES`, each through free cells only), string-pulled; None when there is no way."""
     free = ~grid.blocked
     nx, ny = free.shape
     s, g = grid.cell(start), grid.cell(goal)
@@ -244,15 +252,19 @@ def shortest_safe_path(grid: TruthGrid, start: Sequence[float], goal: Sequence[f
         if not (0 <= c[0] < nx and 0 <= c[1] < ny) or not free[c]:
             return None
     index = np.arange(nx * ny).reshape(nx, ny)
+    ii, jj = np.nonzero(free)
     rows, cols, weights = [], [], []
-    for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
-        a = free[max(0, -di):nx - max(0, di), max(0, -dj):ny - max(0, dj)]
-        b = free[max(0, di):nx - max(0, -di) or None, max(0, dj):ny - max(0, -dj) or None]
-        ia = index[max(0, -di):nx - max(0, di), max(0, -dj):ny - max(0, dj)]
-        ib = index[max(0, di):nx - max(0, -di) or None, max(0, dj):ny - max(0, -dj) or None]
-        ok = a & b
-        rows.append(ia[ok])
-        cols.append(ib[ok])
+    for di, dj in MOVES:
+        steps = max(abs(di), abs(dj))
+        ok = np.ones(len(ii), dtype=bool)
+        for k in range(1, steps + 1):  # the cells the move passes over (its end included)
+            ci = ii + int(round(di * k / steps))
+            cj = jj + int(round(dj * k / steps))
+            inside = (ci >= 0) & (ci < nx) & (cj >= 0) & (cj < ny)
+            ok &= inside
+            ok[inside] &= free[ci[inside], cj[inside]]
+        rows.append(index[ii[ok], jj[ok]])
+        cols.append(index[ii[ok] + di, jj[ok] + dj])
         weights.append(np.full(int(ok.sum()), math.hypot(di, dj)))
     r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
     graph = coo_matrix((w, (r, c)), shape=(nx * ny, nx * ny)).tocsr()

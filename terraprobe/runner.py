@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -35,6 +36,8 @@ NO_PATH_TICKS = 3
 #: Cells per layer of the maps logged when the mission ends (the live ones use the recorder's
 #: smaller budget): a 50 m x 50 m map at 0.05 m, in full.
 FINAL_MAP_MAX_CELLS = 1_000_000
+#: s the behaviours' one-off setup checks may take together (main thread only, see setup()).
+SETUP_TIMEOUT_S = 15.0
 
 
 @dataclass
@@ -116,7 +119,10 @@ class MissionRunner:
         context.services = self.services
         root = build_tree(mission.tree, self.registry, context)
         self.tree = py_trees.trees.BehaviourTree(root)
-        self.tree.setup(timeout=15.0)
+        # py_trees bounds setup with a signal, which only the main thread may set: a mission run
+        # in a worker thread (a Dask worker's) sets its behaviours up without that bound
+        main = threading.current_thread() is threading.main_thread()
+        self.tree.setup(timeout=SETUP_TIMEOUT_S if main else py_trees.common.Duration.INFINITE)
         peak = float(self.rig.peak_foot_load)
         if mission.probing.f_hard < peak:
             self.warnings.append(
