@@ -20,6 +20,10 @@ from terraprobe.plugins_api import ProbeTarget
 TRUE_COLLAPSIBILITY: dict[str, float] = {"hard": 0.0, "soft": 0.4, "collapsible": 1.0, "pit": 1.0}
 #: Cells of a region the oracle looks up (evenly spread); the worst material among them wins.
 REVEAL_SAMPLES = 400
+#: Growth (fraction of its cells) after which a revealed region is looked at again.
+REGROW_FRACTION = 0.2
+#: C from which ground gives way under a foot (DESIGN: collapsible ground reads C >= 0.8).
+GIVES_WAY = 0.8
 
 
 class PeriodicProbeParams(BaseModel):
@@ -68,26 +72,48 @@ class PeriodicProbePoint(MissionBehaviour):
 
 class RevealTruth(MissionBehaviour):
     """Give every questionable region of unknown collapsibility its true one (SUCCESS): the worst
-    of :data:`TRUE_COLLAPSIBILITY` over up to :data:`REVEAL_SAMPLES` of its cells. FAILURE, and
-    the mission aborted, on a rig without ground truth (the oracle is for simulated rigs)."""
+    of :data:`TRUE_COLLAPSIBILITY` over up to :data:`REVEAL_SAMPLES` of its cells. A region that
+    has since grown by :data:`REGROW_FRACTION` is looked at again, and avoided when its new cells
+    give way (a region first seen at a patch's fringe, on the hard ground beside it, must not
+    hand C = 0 to the patch it grows into). FAILURE, and the mission aborted, on a rig without
+    ground truth (the oracle is for simulated rigs)."""
+
+    def __init__(self, name: str, params, context) -> None:
+        super().__init__(name, params, context)
+        self._seen: dict[int, int] = {}  # region id -> its cell count when last looked at
 
     def update(self) -> Status:
         services = self.services
         regions = services.mapper.regions
         for rid in regions.ids():
-            if regions.region(rid).collapsibility is not None:
-                continue
+            known = regions.region(rid).collapsibility
             cells = regions.cells(rid)
-            take = cells[np.linspace(0, len(cells) - 1, min(len(cells), REVEAL_SAMPLES)).astype(int)]
-            worst = 0.0
-            for x, y in take:
-                truth = services.rig.ground_truth(float(x), float(y))
-                if truth is None:
-                    services.abort("reveal-truth needs a rig with ground truth (a simulated rig)")
-                    return self.fail("no ground truth on this rig")
-                worst = max(worst, TRUE_COLLAPSIBILITY[truth.ground])
-                if worst >= 1.0:
-                    break
-            services.apply_probe(rid, worst)
-            services.event(f"oracle: region {rid} has C {worst:.1f}")
+            if known is not None and (rid not in self._seen or len(cells) < (1 + REGROW_FRACTION) * self._seen[rid]
+                                      or rid in services.avoid_regions):
+                continue
+            worst = self._worst(cells)
+            if worst is None:
+                services.abort("reveal-truth needs a rig with ground truth (a simulated rig)")
+                return self.fail("no ground truth on this rig")
+            self._seen[rid] = len(cells)
+            if known is None:
+                services.apply_probe(rid, worst)
+                services.event(f"oracle: region {rid} has C {worst:.1f}")
+            elif worst >= GIVES_WAY > known:
+                services.avoid_region(rid, "its true ground gives way")
+                services.event(f"oracle: region {rid} grew onto ground that gives way: avoided")
         return Status.SUCCESS
+
+    def _worst(self, cells: np.ndarray) -> float | None:
+        """The highest true C over up to :data:`REVEAL_SAMPLES` of ``cells`` (m), evenly spread;
+        None when the rig has no ground truth."""
+        take = cells[np.linspace(0, len(cells) - 1, min(len(cells), REVEAL_SAMPLES)).astype(int)]
+        worst = 0.0
+        for x, y in take:
+            truth = self.services.rig.ground_truth(float(x), float(y))
+            if truth is None:
+                return None
+            worst = max(worst, TRUE_COLLAPSIBILITY[truth.ground])
+            if worst >= 1.0:
+                break
+        return worst

@@ -219,7 +219,9 @@ def run_pool(specs: Sequence[RunSpec], workers: int, on_row: Callable[[dict[str,
              on_start: Callable[[RunSpec, int], None] | None = None, max_attempts: int = 2) -> PoolStats:
     """Run ``specs`` in up to ``workers`` child processes, one process a run; ``on_row`` gets
     each row as its run ends (in the order they end)."""
-    import terraprobe.loader, terraprobe.plugin_manager, terraprobe.runner  # noqa: E401,F401 - forked children inherit them
+    from terraprobe.plugin_manager import load_registry
+
+    load_registry()  # every plugin module imported once here: forked children inherit them
 
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
     ctx = multiprocessing.get_context(method)

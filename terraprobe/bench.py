@@ -19,6 +19,7 @@ PERF_SUITES: dict[str, str] = {
     "segment": "terraprobe.benchmarks.segment_perf",
     "sim": "terraprobe.benchmarks.sim_perf",
     "mission": "terraprobe.benchmarks.mission_perf",
+    "batch": "terraprobe.benchmarks.batch_perf",
 }
 
 

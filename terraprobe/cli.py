@@ -51,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     bsub = bench.add_subparsers(dest="bench_verb", required=True, metavar="SUITE")
     perf = bsub.add_parser("perf", help="performance figures, one JSON object", description="Performance figures (medians over repeated runs) as one JSON object.")
     perf.add_argument("--json", action="store_true", help="print only the JSON object (default prints it too)")
-    perf.add_argument("--only", default=None, help="comma-separated suites: terrain,plan,segment,sim,mission")
+    perf.add_argument("--only", default=None, help="comma-separated suites: terrain,plan,segment,sim,mission,batch")
     perf.add_argument("--repeats", type=int, default=None, help="repeats per figure (default: each suite's own)")
     bm = bsub.add_parser(
         "missions", help="run missions and tabulate outcomes",

@@ -5,7 +5,7 @@
   first line is ``# not run`` is skipped: keep that marker for blocks that need the network or a
   GPU, or take minutes.
 * In each ```console / ```bash block, every line starting ``$ terraprobe validate``,
-  ``$ terraprobe tree`` or ``$ terraprobe plugins`` is run with bash (``pipefail`` on, the venv's
+  ``$ terraprobe tree``, ``$ terraprobe plugins`` or ``$ terraprobe bench generate`` is run with bash (``pipefail`` on, the venv's
   ``bin`` first on ``PATH``) in a fresh temporary folder that links the repository's
   ``missions/`` and ``examples/`` (so ``missions/...`` paths and bundled names both work, and a
   redirect like ``> tree.dot`` writes nothing into the checkout); it must exit 0. Other lines are
@@ -37,7 +37,7 @@ BIN = str(Path(PYTHON).parent)
 PYTHON_TIMEOUT_S = 60  # each runnable block is meant to finish in < 20 s; this is the hard stop
 COMMAND_TIMEOUT_S = 60
 SKIP_MARKER = "# not run"
-RUN_COMMANDS = ("terraprobe validate", "terraprobe tree", "terraprobe plugins")
+RUN_COMMANDS = ("terraprobe validate", "terraprobe tree", "terraprobe plugins", "terraprobe bench generate")
 #: A block that mentions one of these drives the pybullet rig: marked ``sim``, skipped without pybullet.
 SIM_WORDS = ("terraprobe.sim", "MissionRunner", "render_frames", "segmenter_training import train")
 
