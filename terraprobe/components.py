@@ -13,8 +13,9 @@ import pydantic
 
 from terraprobe.errors import PluginError
 
+from terraprobe.diagnostics import Locator, Problem, pydantic_problems
+
 if TYPE_CHECKING:
-    from terraprobe.loader import Locator, Problem
     from terraprobe.plugin_manager import Component, Registry
     from terraprobe.plugins_api import PluginContext
 
@@ -39,7 +40,6 @@ def validate_params(
     ``base_dir`` (the mission file's folder) reaches the model as pydantic validation context,
     so parameters that name files resolve next to the mission.
     """
-    from terraprobe.loader import Locator, pydantic_problems
 
     locator = locator or Locator(f"{component.kind} {component.name!r}")
     raw = dict(raw or {})

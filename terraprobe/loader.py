@@ -12,67 +12,26 @@ import copy
 import difflib
 import importlib.resources
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pydantic
 
+from terraprobe.components import validate_params
+from terraprobe.diagnostics import Locator, Problem, describe, dotted, model_at, pydantic_problems
 from terraprobe.errors import MissionError
 from terraprobe.schema import Mission
-from terraprobe.yaml_safe import Loc, YamlProblem, load_yaml
+from terraprobe.trees import validate_tree
+from terraprobe.yaml_safe import YamlProblem, load_yaml
 
 if TYPE_CHECKING:
     from terraprobe.plugin_manager import Registry
 
+__all__ = ["Locator", "LoadedMission", "Problem", "bundled_missions", "dotted", "find_mission", "load_mission",
+           "load_mission_text", "mission_dir", "model_at"]
+
 PLUGIN_KINDS = ("segmenter", "path_planner", "probe_planner", "force_sensor", "rig")
-
-
-@dataclass(frozen=True)
-class Problem:
-    """One validation problem: where (source file or ``--set`` argument, line, key path), what."""
-
-    source: str
-    line: int
-    path: str
-    message: str
-
-    def __str__(self) -> str:
-        return f"{self.source}:{self.line}: {self.path or '(document)'}: {self.message}"
-
-
-@dataclass
-class Locator:
-    """Maps key paths to ``(source, line)``: the mission file's lines and the ``--set`` arguments."""
-
-    source: str
-    lines: dict[Loc, int] = field(default_factory=dict)
-    overrides: dict[Loc, str] = field(default_factory=dict)
-
-    def where(self, loc: Sequence[str | int]) -> tuple[str, int]:
-        loc = tuple(loc)
-        for n in range(len(loc), -1, -1):
-            if loc[:n] in self.overrides:
-                return self.overrides[loc[:n]], 1
-        for n in range(len(loc), -1, -1):
-            if loc[:n] in self.lines:
-                return self.source, self.lines[loc[:n]]
-        return self.source, 1
-
-    def problem(self, loc: Sequence[str | int], message: str) -> Problem:
-        source, line = self.where(loc)
-        return Problem(source, line, dotted(loc), message)
-
-
-def dotted(loc: Sequence[str | int]) -> str:
-    """('world', 'patches', 0, 'name') -> 'world.patches[0].name'."""
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += f".{part}" if out else str(part)
-    return out
 
 
 @dataclass
@@ -154,7 +113,7 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str], locator: Loc
                 else:
                     target = target.setdefault(piece, {})
             else:
-                problems.append(Problem(label, 1, dotted(parts), f"expected a mapping to set {piece!r} in, found {_describe(target)}"))
+                problems.append(Problem(label, 1, dotted(parts), f"expected a mapping to set {piece!r} in, found {describe(target)}"))
                 ok = False
                 break
         if ok:
@@ -163,94 +122,6 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str], locator: Loc
 
 
 # --------------------------------------------------------------------------- schema errors
-def _describe(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _known_keys(model: type[pydantic.BaseModel] | None) -> list[str]:
-    if model is None:
-        return []
-    return [f.alias or name for name, f in model.model_fields.items()]
-
-
-def _model_at(loc: Sequence[str | int], root: type[pydantic.BaseModel] = Mission) -> type[pydantic.BaseModel] | None:
-    """The pydantic model that validates the mapping at ``loc`` below ``root`` (for 'did you mean')."""
-    model: Any = root
-    for part in loc:
-        if isinstance(part, int) or model is None:
-            continue
-        fields = {f.alias or n: f for n, f in model.model_fields.items()}
-        if part not in fields:
-            return None
-        model = _unwrap_model(fields[part].annotation)
-    return model if isinstance(model, type) and issubclass(model, pydantic.BaseModel) else None
-
-
-def _unwrap_model(annotation: Any) -> Any:
-    if isinstance(annotation, type) and issubclass(annotation, pydantic.BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()) or ():
-        found = _unwrap_model(arg)
-        if found is not None:
-            return found
-    metadata_origin = getattr(annotation, "__origin__", None)
-    if metadata_origin is not None:
-        return _unwrap_model(metadata_origin)
-    return None
-
-
-def pydantic_problems(
-    exc: pydantic.ValidationError,
-    locator: Locator,
-    prefix: Loc = (),
-    model: type[pydantic.BaseModel] | None = None,
-) -> list[Problem]:
-    """Translate a pydantic error into problems 'key.path: expected ..., found ...'."""
-    problems: list[Problem] = []
-    seen: set[tuple[Loc, str]] = set()
-    for err in exc.errors(include_url=False):
-        # pydantic adds union member names (e.g. 'str', 'dict[str,any]') into the loc; drop them
-        loc = tuple(p for p in err["loc"] if isinstance(p, int) or not _is_type_tag(p))
-        key_error = bool(loc) and loc[-1] == "[key]"
-        if key_error:
-            loc = loc[:-1]
-        kind = err["type"]
-        if kind == "extra_forbidden":
-            key = loc[-1] if loc else "?"
-            parent = loc[:-1]
-            known = _known_keys(_model_at(parent, model or Mission))
-            close = difflib.get_close_matches(str(key), known, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            message = f"unknown key {str(key)!r}{hint}; expected one of: {', '.join(known) or '(no keys)'}"
-        elif kind == "missing":
-            message = "required key is missing"
-        else:
-            msg = err["msg"]
-            if msg.startswith("Value error, "):
-                msg = msg[len("Value error, "):]
-                message = f"{msg}"
-            elif msg.startswith("Input should be "):
-                message = f"expected {msg[len('Input should be '):]}, found {_describe(err.get('input'))}"
-            else:
-                message = f"expected: {msg[0].lower() + msg[1:]}; found {_describe(err.get('input'))}"
-        if key_error:
-            message = f"invalid key: {message}"
-        full = prefix + loc
-        if (full, message) in seen:
-            continue
-        seen.add((full, message))
-        problems.append(locator.problem(full, message))
-    return problems
-
-
-def _is_type_tag(part: Any) -> bool:
-    return isinstance(part, str) and (
-        part in ("str", "int", "float", "bool", "list", "dict", "none")
-        or part.startswith(("dict[", "list[", "function-", "literal[", "constrained-", "tuple["))
-    )
-
-
 # --------------------------------------------------------------------------- cross-key checks
 def cross_checks(mission: Mission, locator: Locator) -> list[Problem]:
     """Checks that span keys: unique patch names, areas inside the bounds, known classes."""
@@ -301,7 +172,6 @@ def mission_dir(source: str) -> str | None:
 
 def plugin_problems(mission: Mission, registry: "Registry", locator: Locator) -> list[Problem]:
     """Each ``plugins.<kind>.use`` names a registered plugin; its ``with:`` passes its Params."""
-    from terraprobe.components import validate_params
     from terraprobe.plugin_manager import unknown_name_message
 
     problems: list[Problem] = []
@@ -316,7 +186,6 @@ def plugin_problems(mission: Mission, registry: "Registry", locator: Locator) ->
 
 
 def tree_problems(mission: Mission, registry: "Registry", locator: Locator) -> list[Problem]:
-    from terraprobe.trees import validate_tree
 
     return validate_tree(mission.tree, registry, locator, ("tree",))
 
@@ -358,10 +227,10 @@ def load_mission_text(
         raise MissionError([Problem(source, exc.line, dotted(exc.loc), exc.message)]) from None
     locator = Locator(source, doc.lines)
     if not isinstance(doc.data, dict):
-        raise MissionError([locator.problem((), f"expected a mapping of mission keys, found {type(doc.data).__name__}: {_describe(doc.data)}")])
+        raise MissionError([locator.problem((), f"expected a mapping of mission keys, found {type(doc.data).__name__}: {describe(doc.data)}")])
     bad_keys = [k for k in doc.data if not isinstance(k, str)]
     if bad_keys:
-        raise MissionError([locator.problem((), f"expected string keys, found {_describe(bad_keys[0])}")])
+        raise MissionError([locator.problem((), f"expected string keys, found {describe(bad_keys[0])}")])
     try:
         data = copy.deepcopy(doc.data)
     except RecursionError:
@@ -370,12 +239,12 @@ def load_mission_text(
     if problems:
         raise MissionError(problems)
     if data.get("terraprobe") != 1:
-        found = _describe(data["terraprobe"]) if "terraprobe" in data else "no terraprobe key"
+        found = describe(data["terraprobe"]) if "terraprobe" in data else "no terraprobe key"
         raise MissionError([locator.problem(("terraprobe",), f"expected schema version 1 (terraprobe: 1), found {found}")])
     try:
         mission = Mission.model_validate(data)
     except pydantic.ValidationError as exc:
-        raise MissionError(pydantic_problems(exc, locator)) from None
+        raise MissionError(pydantic_problems(exc, locator, (), Mission)) from None
     except RecursionError:
         raise MissionError([locator.problem((), "document too deeply nested; refused")]) from None
     problems = cross_checks(mission, locator)

@@ -22,11 +22,11 @@ from typing import TYPE_CHECKING, Any
 
 import py_trees
 
-from terraprobe.components import validate_params
+from terraprobe.components import create, validate_params
 from terraprobe.decorators import MissionTimeout
+from terraprobe.diagnostics import Locator, Problem
 
 if TYPE_CHECKING:
-    from terraprobe.loader import Locator, Problem
     from terraprobe.plugin_manager import Registry
     from terraprobe.plugins_api import PluginContext
 
@@ -159,7 +159,6 @@ def validate_tree(
 
 
 def _validate_named_tree(name: str, registry: "Registry", locator: "Locator", loc: tuple, stack: tuple[str, ...]) -> list["Problem"]:
-    from terraprobe.loader import Locator
 
     if name not in registry.components["tree"]:
         return [locator.problem(loc, _unknown("tree", name, registry.names("tree")))]
@@ -187,7 +186,6 @@ def _unknown(kind: str, name: str, known: list[str], also: Sequence[str] = ()) -
 # --------------------------------------------------------------------------- building
 def build_tree(node: Any, registry: "Registry", context: "PluginContext", _stack: tuple[str, ...] = (), _top: bool = True) -> py_trees.behaviour.Behaviour:
     """Build a py_trees subtree from a *validated* node (see :func:`validate_tree`)."""
-    from terraprobe.components import create
 
     if isinstance(node, str):
         if _top and node in registry.components["tree"]:

@@ -9,7 +9,8 @@ import pydantic
 import pytest
 
 from terraprobe import cli
-from terraprobe.loader import _model_at, load_mission_text
+from terraprobe.diagnostics import model_at
+from terraprobe.loader import load_mission_text
 from terraprobe.schema import Mission
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "missions.md"
@@ -51,7 +52,7 @@ def _model_keys(model: type[pydantic.BaseModel], prefix: str = "") -> set[str]:
     for name, field in model.model_fields.items():
         key = prefix + (field.alias or name)
         keys.add(key)
-        sub = _model_at([field.alias or name], model)
+        sub = model_at([field.alias or name], model)
         if sub is not None and key not in ("world.patches", "world.relief"):
             keys |= _model_keys(sub, key + ".")
     return keys
