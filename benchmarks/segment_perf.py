@@ -54,7 +54,7 @@ def _cache_path(source: str) -> Path:
 
 def held_out_frames(n: int = HELD_OUT_FRAMES, seed: int = HELD_OUT_SEED) -> tuple[list[RGBDFrame], bool]:
     """The held-out frames (cached) and whether they were rendered by the rig."""
-    from terraprobe import segmenter_training as st
+    from terraprobe.plugins.segmenters import training as st
 
     source = "rig" if st.rig_available() else "synthetic"
     path = _cache_path(source) if (n, seed) == (HELD_OUT_FRAMES, HELD_OUT_SEED) else None
@@ -116,7 +116,7 @@ def run(repeats: int = 5) -> dict[str, float]:
     import torch
 
     from terraprobe.plugins.segmenters import HsvSegmenter, LearnedSegmenter, OracleSegmenter
-    from terraprobe.segmenter_training import evaluate
+    from terraprobe.plugins.segmenters.training import evaluate
 
     frames, rendered = held_out_frames()
     out: dict[str, float] = {"segment_eval_rendered": 1.0 if rendered else 0.0, "segment_eval_frames": float(len(frames))}

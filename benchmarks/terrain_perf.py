@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from terraprobe.schema import Probing, Terrain
+from terraprobe.terrain.config import MapperConfig
 from terraprobe.terrain import GridGeometry, TerrainMapper, optical_pose
 from terraprobe.types import SEMANTIC_CLASSES, CameraIntrinsics, RGBDFrame, Segmentation
 
@@ -61,7 +61,7 @@ def synthetic_frame(origin_xy: tuple[float, float] = (0.0, 0.0)) -> tuple[RGBDFr
 
 def _time_map(size_m: float, repeats: int) -> float:
     geometry = GridGeometry.from_bounds((-size_m / 2, -size_m / 2, size_m / 2, size_m / 2), 0.05)
-    mapper = TerrainMapper(geometry, Terrain(), Probing())
+    mapper = TerrainMapper(geometry, MapperConfig())
     frame, seg = synthetic_frame()
     for _ in range(10):  # warm up (the first costmap builds the whole map once)
         mapper.integrate(frame, seg)

@@ -44,6 +44,7 @@ from terraprobe.sim.arm import LEAN, STOW, ProbeArmFSM, tipping_limit
 from terraprobe.sim.crust import TAU as LOAD_TAU
 from terraprobe.sim.gait import GaitParams, TrotGait
 from terraprobe.sim.materials import resolve_materials
+from terraprobe.sim.params import PybulletRigParams
 from terraprobe.sim.robot import ARM_BASE_LEN, ARM_MOUNT, FOOT_RADIUS, LEGS, ArmGeometry, write_urdf
 from terraprobe.sim.world import build_world
 from terraprobe.types import Fall, ForceSample, Pose2D, RGBDFrame, RobotState
@@ -63,9 +64,7 @@ class PybulletRig(Rig):
     def __init__(self, mission, params=None, seed: int = 0) -> None:
         import pybullet as p
 
-        from terraprobe.sim.plugin import PybulletRigFactory
-
-        self.params = params if params is not None else PybulletRigFactory.Params()
+        self.params = params if params is not None else PybulletRigParams()
         self.mission = mission
         self._p = p
         prm = self.params

@@ -182,7 +182,7 @@ def _cmd_tree(args: argparse.Namespace) -> int:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     if args.bench_verb == "perf":
-        from terraprobe.bench import perf
+        from terraprobe.benchmarks.perf import perf
 
         only = [s.strip() for s in args.only.split(",")] if args.only else None
         progress = None if args.json else (lambda msg: print(msg, file=sys.stderr))
@@ -205,7 +205,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         except (ValueError, FileExistsError) as exc:
             print(f"terraprobe bench missions: {exc}", file=sys.stderr)
             return EXIT_INVALID
-    from terraprobe.bench_missions import run_missions
+    from terraprobe.benchmarks.bundled import run_missions
 
     args.out = args.out or "out/bench-missions"
     return run_missions(args)
@@ -218,8 +218,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from terraprobe.segmenter_training import train
-
+    # the trainer belongs to the segmenter it trains, reached by name like every plugin
+    component = _registry().components["segmenter"].get("learned")
+    train = getattr(component.factory, "train", None) if component is not None else None
+    if train is None:
+        print("terraprobe train-segmenter: no installed 'learned' segmenter offers train()", file=sys.stderr)
+        return EXIT_INVALID
     metrics = train(args.out, n_frames=args.frames, epochs=args.epochs, seed=args.seed, progress=lambda msg: print(msg, flush=True))
     print(json.dumps(metrics, indent=2))
     return EXIT_OK

@@ -24,6 +24,7 @@ import py_trees
 
 from terraprobe.components import create
 from terraprobe.loader import LoadedMission
+from terraprobe.mapping import mapper_for
 from terraprobe.plugin_manager import Registry
 from terraprobe.plugins_api import PluginContext
 from terraprobe.rig import ArmPhase
@@ -91,8 +92,6 @@ class MissionRunner:
     # ------------------------------------------------------------------ setup
     def setup(self) -> None:
         """Build the rig, the mapper, every plugin and the tree."""
-        from terraprobe.terrain import TerrainMapper
-
         mission = self.mission
         py_trees.blackboard.Blackboard.clear()
         rng = np.random.default_rng(mission.seed)
@@ -103,7 +102,7 @@ class MissionRunner:
         self.rig = create(self.registry, "rig", ref.use, ref.with_, context)
         context.rig = self.rig
         context.clock = lambda: self.rig.time
-        self.mapper = TerrainMapper.from_mission(mission)
+        self.mapper = mapper_for(mission)
         made = {}
         for kind in ("segmenter", "path_planner", "probe_planner", "force_sensor"):
             ref = mission.plugin(kind)

@@ -8,7 +8,7 @@ fused into ``semantic/<class>`` (:mod:`.semantics`) -> questionable ``region`` i
 -> ``traversability`` (paper Algorithm 1, :mod:`.traversability`). ``costmap`` brings the costmap
 up to date over the boxes changed since its last call (plus the footprint radius).
 
-The map is sized once from the mission bounds (cells outside the world do not exist; points that
+The map is sized once (from the mission bounds, :func:`terraprobe.mapping.mapper_for`) (cells outside the world do not exist; points that
 fall outside are dropped). Layers (DESIGN section 3), all ``(nx, ny)``: ``elevation`` (m),
 ``elevation_variance`` (m^2), ``observed`` (bool), ``slope`` (rad), ``slope_variance``,
 ``roughness`` (m), ``roughness_variance``, ``semantic/<class>`` (probability),
@@ -22,7 +22,6 @@ import math
 
 import numpy as np
 
-from terraprobe.schema import Mission, Probing, Terrain
 from terraprobe.terrain.box import EMPTY, Box
 from terraprobe.terrain.collapsibility import (
     COLLAPSIBILITY_MEASUREMENT_VARIANCE,
@@ -30,6 +29,7 @@ from terraprobe.terrain.collapsibility import (
     fuse_probe,
     seed_cells,
 )
+from terraprobe.terrain.config import MapperConfig
 from terraprobe.terrain.costmap import Costmap
 from terraprobe.terrain.elevation import cell_heights, fuse_elevation, point_height_variance
 from terraprobe.terrain.fusion import fuse
@@ -59,12 +59,10 @@ class TerrainMapper:
     def __init__(
         self,
         geometry: GridGeometry,
-        terrain: Terrain | None = None,
-        probing: Probing | None = None,
+        config: MapperConfig | None = None,
         classes: tuple[str, ...] = SEMANTIC_CLASSES,
     ):
-        self.terrain = terrain if terrain is not None else Terrain()
-        self.probing = probing if probing is not None else Probing()
+        self.config = config if config is not None else MapperConfig()
         self.map = GridMap(geometry)
         for name in _FLOAT_LAYERS:
             self.map.add(name)
@@ -74,20 +72,14 @@ class TerrainMapper:
         for cls in classes:
             if cls != "none":
                 self._add_class(cls)
-        for cls in (*self.probing.questionable, *self.terrain.semantic_traversability):
+        for cls in (*self.config.questionable, *self.config.semantic_traversability):
             self._add_class(cls)
-        self.regions = Regions(geometry, self.map["region"], tuple(self.probing.questionable))
-        self.window = window_cells(self.terrain.geometry.window, geometry.resolution)
+        self.regions = Regions(geometry, self.map["region"], tuple(self.config.questionable))
+        self.window = window_cells(self.config.geometry.window, geometry.resolution)
         self._cost: Costmap | None = None
         self._cost_radius: float | None = None
         self._cost_fresh = False
         self._pending = EMPTY  # cells whose traversability changed since the last costmap
-
-    @classmethod
-    def from_mission(cls, mission: Mission) -> "TerrainMapper":
-        """A mapper sized from ``mission.world.bounds`` at ``mission.terrain.resolution``."""
-        geometry = GridGeometry.from_bounds(tuple(mission.world.bounds), mission.terrain.resolution)
-        return cls(geometry, mission.terrain, mission.probing)
 
     @property
     def geometry(self) -> GridGeometry:
@@ -206,10 +198,10 @@ class TerrainMapper:
         if box.empty:
             return
         sl = box.slices
-        g = self.terrain.geometry
+        g = self.config.geometry
         score = np.full(box.shape, np.nan, dtype=np.float32)
         score_var = np.full(box.shape, np.nan, dtype=np.float32)
-        for cls, value in self.terrain.semantic_traversability.items():
+        for cls, value in self.config.semantic_traversability.items():
             if cls not in self._semantic:
                 continue
             p, v = self.map[layer_name(cls)][sl], self.map[variance_layer_name(cls)][sl]
@@ -274,7 +266,7 @@ class TerrainMapper:
         if not out.empty:
             data = out.grow(margin, geo.shape)
             layers = costmap_layers(self.map["traversability"][data.slices], self.map["region"][data.slices],
-                                    self.regions.probed_lut(), rc, self.terrain.lethal_below)
+                                    self.regions.probed_lut(), rc, self.config.lethal_below)
             inner = out.within(data)
             for dst, src in zip((self._cost.cost, self._cost.lethal, self._cost.unknown, self._cost.questionable),
                                 layers):
@@ -285,11 +277,11 @@ class TerrainMapper:
 
     def local_window(self, centre_xy: np.ndarray, size_m: float | None = None) -> GridMap:
         """A copy of every layer over the ``size_m`` x ``size_m`` window (m, default
-        ``terrain.local_size``) centred on ``centre_xy`` (m), cell-aligned with the global map;
+        ``config.local_size``) centred on ``centre_xy`` (m), cell-aligned with the global map;
         parts outside the map are unknown (NaN, ``region`` 0, ``observed`` False)."""
         geo = self.geometry
         if size_m is None:
-            size_m = self.terrain.local_size
+            size_m = self.config.local_size
         n = max(1, int(round(size_m / geo.resolution)))
         ci, cj = geo.world_to_cell(np.asarray(centre_xy, dtype=float).reshape(1, 2))[0]
         i0, j0 = int(ci) - n // 2, int(cj) - n // 2

@@ -11,11 +11,12 @@ import numpy as np
 import py_trees
 import pytest
 
+from terraprobe.mapping import mapper_for
 from terraprobe.plugin_manager import load_registry
 from terraprobe.plugins.planners import DijkstraPlanner
 from terraprobe.plugins_api import PluginContext, ProbeTarget
 from terraprobe.schema import Mission
-from terraprobe.terrain import Costmap, GridGeometry, TerrainMapper
+from terraprobe.terrain import Costmap, GridGeometry
 from tests.core.stand_ins import HandMadeMap, StandInRig
 
 RES = 0.05
@@ -31,7 +32,7 @@ def _approach(robot_xy, stand):
     geo = GridGeometry.from_bounds((0.0, 0.0, 4.0, 2.0), RES)
     z = np.zeros(geo.shape, dtype=bool)
     rig = StandInRig(robot_xy)
-    services = HandMadeMap(mission=mission, rig=rig, mapper=TerrainMapper.from_mission(mission), segmenter=None,
+    services = HandMadeMap(mission=mission, rig=rig, mapper=mapper_for(mission), segmenter=None,
                            path_planner=DijkstraPlanner(), probe_planner=None, force_sensor=None)
     services.cm = Costmap(geo, np.ones(geo.shape, dtype=np.float32), z, z.copy(), z.copy())
     context = PluginContext(mission=mission, services=services)

@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from terraprobe.mapping import mapper_for
 from terraprobe.schema import Mission
 from terraprobe.services import AVOIDED, LETHAL, UNPROBED, UNSEEN, MissionServices
-from terraprobe.terrain import TerrainMapper
 from terraprobe.terrain.box import Box
 from terraprobe.types import Pose2D, RobotState
 
@@ -41,7 +41,7 @@ def services() -> MissionServices:
         "terraprobe": 1, "name": "safety", "world": {"bounds": [0.0, 0.0, 2.0, 2.0]},
         "goal": {"position": [1.5, 1.5]},
     })
-    mapper = TerrainMapper.from_mission(mission)
+    mapper = mapper_for(mission)
     mapper.observed[...] = True
     mapper.map["traversability"][...] = 1.0
     s = MissionServices(mission=mission, rig=StandingRig(), mapper=mapper, segmenter=None,

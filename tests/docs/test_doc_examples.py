@@ -39,7 +39,7 @@ COMMAND_TIMEOUT_S = 60
 SKIP_MARKER = "# not run"
 RUN_COMMANDS = ("terraprobe validate", "terraprobe tree", "terraprobe plugins", "terraprobe bench generate")
 #: A block that mentions one of these drives the pybullet rig: marked ``sim``, skipped without pybullet.
-SIM_WORDS = ("terraprobe.sim", "MissionRunner", "render_frames", "segmenter_training import train")
+SIM_WORDS = ("terraprobe.sim", "MissionRunner", "render_frames", "training import train")
 
 _FENCE = re.compile(r"^(?P<fence>`{3,})(?P<info>[^\n`]*)\n(?P<body>.*?)^(?P=fence)[ \t]*$", re.S | re.M)
 

@@ -1,7 +1,7 @@
 import numpy as np
 
 from terraprobe.plugins.segmenters import HsvSegmenter
-from terraprobe.segmenter_training import evaluate
+from terraprobe.plugins.segmenters.training import evaluate
 from terraprobe.types import SEMANTIC_CLASSES
 
 from .conftest import down_looking_frame

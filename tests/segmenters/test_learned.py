@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from terraprobe.plugins.segmenters import LearnedSegmenter, SegmenterError
-from terraprobe.plugins.segmenters.learned import save_weights, shipped_weights_path
+from terraprobe.plugins.segmenters.learned import shipped_weights_path
+from terraprobe.plugins.segmenters.weights import save_weights
 from terraprobe.types import SEMANTIC_CLASSES
 
 from .conftest import down_looking_frame

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from terraprobe import segmenter_training as st
+from terraprobe.plugins.segmenters import training as st
 
 pytestmark = pytest.mark.skipif(not st.rig_available(), reason="the rig has no render_view yet")
 

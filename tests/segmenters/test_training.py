@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from terraprobe import segmenter_training as st
+from terraprobe.plugins.segmenters import training as st
 from terraprobe.types import Segmentation
 
 from .conftest import down_looking_frame

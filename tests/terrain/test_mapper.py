@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.ndimage import minimum_filter
 
+from terraprobe.mapping import mapper_for
 from terraprobe.schema import Mission
 from terraprobe.terrain import (
     GridGeometry,
@@ -29,7 +30,7 @@ def assert_same(a, b):
 def test_from_mission_sizes_the_map():
     mission = Mission.model_validate({"terraprobe": 1, "name": "t", "world": {"bounds": [-1.0, -4.0, 15.0, 4.0]},
                                       "goal": {"position": [14.0, 0.0]}, "terrain": {"resolution": 0.1}})
-    mapper = TerrainMapper.from_mission(mission)
+    mapper = mapper_for(mission)
     # (15 - -1) / 0.1 = 160 cells along x, (4 - -4) / 0.1 = 80 along y
     assert mapper.geometry.shape == (160, 80) and mapper.geometry.origin == (-1.0, -4.0)
     assert mapper.window == 3  # 0.25 m / 0.1 m = 2.5 -> 3 (odd, at least 3)
@@ -180,3 +181,13 @@ def test_apply_probe_validates():
         mapper.apply_probe(7, 0.5)
     with pytest.raises(ValueError):
         mapper.apply_probe(1, float("nan"))
+
+
+def test_the_mapper_config_defaults_are_the_mission_schemas():
+    # two places hold the paper's values (the schema and the mapper's own config): they agree
+    from terraprobe.mapping import mapper_config
+    from terraprobe.terrain.config import MapperConfig
+
+    mission = Mission.model_validate({"terraprobe": 1, "name": "x", "world": {"bounds": [0, 0, 1, 1]}, "goal": {"position": [0, 0]}})
+    assert mapper_config(mission) == MapperConfig()
+    assert dict(MapperConfig().semantic_traversability) == {"plants": 0.8, "water": 0.3}

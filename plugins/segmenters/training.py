@@ -13,8 +13,8 @@ perspective ground plane, textured foliage, flat water and flat coloured blocks.
 the unit tests and for machines without pybullet; it is **not** the data the shipped weights
 were trained on.
 
-The core never imports ``terraprobe.sim`` by name: the rig comes from the plugin registry
-(``rig: pybullet``), and is used only if it offers ``render_view``.
+The rig comes from the plugin registry (``rig: pybullet``), never by import, and is used only if
+it offers ``render_view``; the ``learned`` segmenter's ``train`` is this module's entry point.
 """
 
 from __future__ import annotations
@@ -481,7 +481,7 @@ def train(out_path: str | Path, n_frames: int = 1800, epochs: int = 36, seed: in
           batch_size: int = 16, lr: float = 4e-3,
           width: int = 16, inputs: Sequence[str] | None = None, val_frames: int = 48, max_steps: int | None = None,
           views_per_scene: int = 12, frames: Sequence[RGBDFrame] | None = None,
-          progress: Progress = None) -> dict[str, Any]:
+          progress: Progress = None, segmenter: Callable[[dict], Any] | None = None) -> dict[str, Any]:
     """Render ``n_frames`` training frames (seed ``seed``), train the FCN for ``epochs`` epochs
     and write the weights to ``out_path``; returns metrics.
 
@@ -496,19 +496,20 @@ def train(out_path: str | Path, n_frames: int = 1800, epochs: int = 36, seed: in
     frames).
 
     ``inputs``: the input planes (default
-    :data:`terraprobe.plugins.segmenters.learned.DEFAULT_INPUTS`: colour, depth, height,
+    :data:`terraprobe.plugins.segmenters.weights.DEFAULT_INPUTS`: colour, depth, height,
     normal z). ``frames`` supplies labelled frames directly (e.g. from your own robot; skips
     rendering and validation); ``max_steps`` stops after that many optimiser steps (tests).
 
     Returned metrics: ``losses`` (mean loss per epoch), ``final_loss``, ``steps``,
-    ``train_seconds``, ``render_seconds``, ``val`` (per-class IoU on the validation frames; absent
-    when ``val_frames`` is 0 or ``frames`` was given), ``out`` (path).
+    ``train_seconds``, ``render_seconds``, ``val`` (per-class IoU on the validation frames, scored
+    by ``segmenter({"weights": out})``, by default the registry's ``learned``; absent when
+    ``val_frames`` is 0 or ``frames`` was given), ``out`` (path).
     """
     import torch
     import torch.nn.functional as F
 
     from terraprobe.plugins.segmenters import _net
-    from terraprobe.plugins.segmenters.learned import DEFAULT_INPUTS, LearnedSegmenter, save_weights
+    from terraprobe.plugins.segmenters.weights import DEFAULT_INPUTS, save_weights
 
     inputs = tuple(DEFAULT_INPUTS if inputs is None else inputs)
     size = (int(size[0]), int(size[1]))
@@ -576,6 +577,10 @@ def train(out_path: str | Path, n_frames: int = 1800, epochs: int = 36, seed: in
                                "train_seconds": train_s, "render_seconds": render_s, "out": str(out)}
     if not given and val_frames > 0:
         val = render_frames(val_frames, seed + 1_000_003, source=source, views_per_scene=views_per_scene)
-        metrics["val"] = evaluate(LearnedSegmenter({"weights": str(out)}), val)
+        if segmenter is None:  # the installed ``learned`` segmenter, found by name like the rig
+            from terraprobe.plugin_manager import load_registry
+
+            segmenter = load_registry(autoload=False).get("segmenter", "learned").factory
+        metrics["val"] = evaluate(segmenter({"weights": str(out)}), val)
         _say(progress, "validation IoU: " + ", ".join(f"{k} {v:.3f}" for k, v in metrics["val"].items() if k != "frames"))
     return metrics

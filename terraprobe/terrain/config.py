@@ -1,0 +1,37 @@
+"""What the terrain mapper needs to know, in its own terms (no mission schema): the semantic
+scores and questionable classes, Algorithm 1's geometric weights, the lethal threshold and the
+local window. The defaults are the paper's; :func:`terraprobe.mapping.mapper_config` fills one
+from a mission."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+
+@dataclass(frozen=True)
+class GeometryWeights:
+    """Algorithm 1, line 7: T = 1 - (w1 G1/c1 + w2 G2/c2), G1 roughness (m), G2 slope (rad),
+    both over a ``window`` m square plane-fit window."""
+
+    w_roughness: float = 0.5
+    w_slope: float = 0.5
+    critical_roughness: float = 0.1  # m
+    critical_slope: float = 0.5  # rad
+    window: float = 0.25  # m
+
+
+@dataclass(frozen=True)
+class MapperConfig:
+    """The mapper's parameters: ``semantic_traversability`` (class -> T in [0, 1], paper 4.1:
+    plants 0.8, water 0.3), ``questionable`` (classes whose connected cells form regions to
+    probe), ``geometry``, ``lethal_below`` (T at or below it is lethal) and ``local_size`` (m,
+    side of the robot-centred local window)."""
+
+    semantic_traversability: Mapping[str, float] = field(
+        default_factory=lambda: MappingProxyType({"plants": 0.8, "water": 0.3}))
+    questionable: tuple[str, ...] = ("plants", "water")
+    geometry: GeometryWeights = field(default_factory=GeometryWeights)
+    lethal_below: float = 0.2
+    local_size: float = 4.0  # m
