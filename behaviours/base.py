@@ -14,7 +14,8 @@ Status = py_trees.common.Status
 READ = py_trees.common.Access.READ
 WRITE = py_trees.common.Access.WRITE
 
-#: Blackboard namespace of a mission; every key below lives under it.
+#: Blackboard namespace of a mission built without a runner (``PluginContext.blackboard`` names
+#: each runner's own); every key a behaviour declares lives under it.
 NAMESPACE = "/mission"
 
 
@@ -59,7 +60,7 @@ class MissionBehaviour(py_trees.behaviour.Behaviour):
         super().__init__(name=name)
         self.params: Any = as_params(self.Params, params)
         self.context = context
-        self.bb = self.attach_blackboard_client(name=name, namespace=NAMESPACE)
+        self.bb = self.attach_blackboard_client(name=name, namespace=getattr(context, "blackboard", NAMESPACE))
         for key in self.reads:
             self.bb.register_key(key=key, access=READ)
         for key in self.writes:

@@ -50,6 +50,9 @@ class PluginContext:
     clock: Callable[[], float] = field(default=lambda: 0.0)
     services: Any = None
     base_dir: str | None = None  # the mission file's folder: relative file parameters resolve here
+    #: The blackboard namespace of this mission's keys: each runner has its own, so several
+    #: missions can live (and tick) in one process without seeing each other's keys.
+    blackboard: str = "/mission"
     extras: dict[str, Any] = field(default_factory=dict)
 
 

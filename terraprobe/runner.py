@@ -8,6 +8,7 @@ Tests drive it one tick at a time with :meth:`MissionRunner.tick` and inspect ``
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import sys
@@ -37,6 +38,7 @@ NO_PATH_TICKS = 3
 #: Cells per layer of the maps logged when the mission ends (the live ones use the recorder's
 #: smaller budget): a 50 m x 50 m map at 0.05 m, in full.
 FINAL_MAP_MAX_CELLS = 1_000_000
+_RUNNER_IDS = itertools.count(1)
 #: s the behaviours' one-off setup checks may take together (main thread only, see setup()).
 SETUP_TIMEOUT_S = 15.0
 
@@ -88,16 +90,20 @@ class MissionRunner:
         self._no_path_ticks = 0
         self._wall_start = time.perf_counter()
         self._closed = False
+        #: This mission's blackboard namespace: its own, so missions share a process safely.
+        self.namespace = f"/mission/{next(_RUNNER_IDS)}"
+        self._final_blackboard: dict[str, Any] | None = None
 
     # ------------------------------------------------------------------ setup
     def setup(self) -> None:
         """Build the rig, the mapper, every plugin and the tree."""
         mission = self.mission
-        py_trees.blackboard.Blackboard.clear()
+        self._forget_keys()
         rng = np.random.default_rng(mission.seed)
         from terraprobe.loader import mission_dir
 
-        context = PluginContext(mission=mission, seed=mission.seed, rng=rng, base_dir=mission_dir(self.loaded.source))
+        context = PluginContext(mission=mission, seed=mission.seed, rng=rng, base_dir=mission_dir(self.loaded.source),
+                                blackboard=self.namespace)
         ref = mission.plugins.rig
         self.rig = create(self.registry, "rig", ref.use, ref.with_, context)
         context.rig = self.rig
@@ -141,9 +147,20 @@ class MissionRunner:
 
     @property
     def blackboard(self) -> dict[str, Any]:
-        """The mission's blackboard keys and values (a copy)."""
+        """The mission's blackboard keys and values (a copy; after :meth:`close`, the last ones)."""
+        if self._final_blackboard is not None:
+            return dict(self._final_blackboard)
+        prefix = self.namespace + "/"
         storage = py_trees.blackboard.Blackboard.storage
-        return {k.removeprefix("/mission/"): v for k, v in storage.items() if k.startswith("/mission/")}
+        return {k.removeprefix(prefix): v for k, v in storage.items() if k.startswith(prefix)}
+
+    def _forget_keys(self) -> None:
+        """Remove this mission's keys (values and metadata) from py_trees' process-wide blackboard."""
+        prefix = self.namespace + "/"
+        board = py_trees.blackboard.Blackboard
+        for table in (board.storage, board.metadata):
+            for key in [k for k in table if k.startswith(prefix)]:
+                del table[key]
 
     # ------------------------------------------------------------------ ticking
     def tick(self) -> TickInfo:
@@ -302,6 +319,11 @@ class MissionRunner:
                 self.tree.shutdown()
             except Exception as exc:
                 print(f"warning: shutting the tree down failed: {exc}", file=sys.stderr)
+            self._final_blackboard = self.blackboard
+            for node in self.tree.root.iterate():  # py_trees keeps every client process-wide
+                for client in getattr(node, "blackboards", ()):
+                    py_trees.blackboard.Blackboard.clients.pop(client.id(), None)
+        self._forget_keys()
         if self.rig is not None:
             self.rig.close()
 
