@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from terraprobe.benchmarks.policies import BATCH_OVERRIDES, policy_overrides
+from terraprobe.report import Outcome
 
 #: m: a questionable patch whose area comes this close to the walked trajectory was "met" (the
 #: default tree looks 3 m ahead along its path and 0.4 m either side of it).
@@ -118,7 +119,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             if tip is not None and _in_subtree(tip, PROBING_SUBTREES):
                 probing += period
             if time.perf_counter() - started > spec.wall_limit_s:
-                runner.end("error", f"wall-clock limit {spec.wall_limit_s:.0f} s passed at sim time {runner.rig.time:.1f} s")
+                runner.end(Outcome.ERROR, f"wall-clock limit {spec.wall_limit_s:.0f} s passed at sim time {runner.rig.time:.1f} s")
                 row["error"] = runner.reason
         report = runner.finish()
         areas = [p.area for p in loaded.mission.world.patches if p.name in spec.questionable_patches]
@@ -138,7 +139,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         row["error"] = traceback.format_exc()
         if runner is not None:
             try:
-                runner.outcome, runner.reason = "error", row["reason"]
+                runner.outcome, runner.reason = Outcome.ERROR, row["reason"]
                 runner.finish()
             except Exception:
                 pass

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from terraprobe.expectations import unmet_expectations
+from terraprobe.report import Outcome
 
 
 def run_mission(name: str, out_dir: Path, tree: str | None = None, registry=None) -> tuple[dict[str, Any], list[str]]:
@@ -22,7 +23,7 @@ def run_mission(name: str, out_dir: Path, tree: str | None = None, registry=None
         runner.setup()
         runner.run()
     except Exception as exc:  # one broken mission must not hide the others' results
-        runner.outcome, runner.reason = "error", f"{type(exc).__name__}: {exc}"
+        runner.outcome, runner.reason = Outcome.ERROR, f"{type(exc).__name__}: {exc}"
     report = runner.finish()
     unmet = unmet_expectations(loaded.mission, report) if tree is None else []
     return report, unmet

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from terraprobe.diagnostics import Problem
+
 
 class TerraprobeError(Exception):
     """Base of every error terraprobe raises on purpose."""
@@ -10,7 +15,7 @@ class TerraprobeError(Exception):
 class MissionError(TerraprobeError):
     """A mission file or override is invalid. ``problems`` holds every problem found."""
 
-    def __init__(self, problems: list["Problem"]):  # noqa: F821 - defined in terraprobe.mission
+    def __init__(self, problems: list["Problem"]):
         self.problems = problems
         super().__init__("\n".join(str(p) for p in problems))
 

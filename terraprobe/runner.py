@@ -9,7 +9,6 @@ Tests drive it one tick at a time with :meth:`MissionRunner.tick` and inspect ``
 from __future__ import annotations
 
 import itertools
-import json
 import math
 import sys
 import threading
@@ -28,6 +27,7 @@ from terraprobe.loader import LoadedMission
 from terraprobe.mapping import mapper_for
 from terraprobe.plugin_manager import Registry
 from terraprobe.plugins_api import PluginContext
+from terraprobe.report import Outcome, Report, write_report
 from terraprobe.rig import ArmPhase
 from terraprobe.errors import PluginError
 from terraprobe.services import MissionServices
@@ -73,7 +73,7 @@ class MissionRunner:
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.record = record
         self.progress = progress
-        self.outcome: str | None = None
+        self.outcome: Outcome | None = None
         self.reason = ""
         self.ticks = 0
         self.distance = 0.0
@@ -218,23 +218,23 @@ class MissionRunner:
         fall = self.rig.fall()
         if fall is not None:
             self.falls.append({"t": round(fall.stamp, 2), "reason": fall.reason, "at": [round(v, 2) for v in fall.position]})
-            return self.end("fell", fall.reason)
+            return self.end(Outcome.FELL, fall.reason)
         if self.services.abort_reason is not None:
-            return self.end("aborted", self.services.abort_reason)
+            return self.end(Outcome.ABORTED, self.services.abort_reason)
         if status == py_trees.common.Status.SUCCESS and self._goal_distance() <= self.mission.goal.tolerance:
-            return self.end("reached", "goal reached")
+            return self.end(Outcome.REACHED, "goal reached")
         if self.services.no_path_reason is not None:
             self._no_path_ticks += 1
             if self._no_path_ticks >= NO_PATH_TICKS:
-                return self.end("no_path", f"no path to the goal: {self.services.no_path_reason}")
+                return self.end(Outcome.NO_PATH, f"no path to the goal: {self.services.no_path_reason}")
         else:
             self._no_path_ticks = 0
         if self.rig.time >= self.mission.limits.sim_time:
-            return self.end("timeout", f"sim time limit {self.mission.limits.sim_time:.0f} s reached")
+            return self.end(Outcome.TIMEOUT, f"sim time limit {self.mission.limits.sim_time:.0f} s reached")
 
-    def end(self, outcome: str, reason: str) -> None:
+    def end(self, outcome: Outcome | str, reason: str) -> None:
         """End the mission now with ``outcome``: stop the robot, retract the arm, halt the tree."""
-        self.outcome = outcome
+        self.outcome = Outcome(outcome)
         self.reason = reason
         if self.rig is not None:
             try:
@@ -263,7 +263,11 @@ class MissionRunner:
 
     # ------------------------------------------------------------------ outputs
     def report(self) -> dict[str, Any]:
-        """report.json's content (DESIGN section 5)."""
+        """report.json's content (DESIGN section 5), as a mapping."""
+        return self.typed_report().to_dict()
+
+    def typed_report(self) -> Report:
+        """The :class:`terraprobe.report.Report` of the mission so far."""
         final = None
         if self.rig is not None:
             try:
@@ -272,24 +276,24 @@ class MissionRunner:
             except Exception:
                 final = None
         services = self.services
-        return {
-            "mission": self.mission.name,
-            "outcome": self.outcome or "aborted",
-            "sim_time_s": round(float(self.rig.time), 3) if self.rig is not None else 0.0,
-            "wall_time_s": round(time.perf_counter() - self._wall_start, 3),
-            "ticks": self.ticks,
-            "distance_m": round(self.distance, 3),
-            "probes": [{k: v for k, v in p.items()} for p in (services.probes if services else [])],
-            "falls": self.falls,
-            "regions_entered": self.regions_entered,
-            "final_pose": final,
-            "reason": self.reason or ("the run was stopped before it ended" if self.outcome is None else ""),
-            "seed": self.mission.seed,
-            "tree": self.mission.tree if isinstance(self.mission.tree, str) else "inline",
-            "warnings": self.warnings,
-            "safety_violations": self.safety_violations,
-            "events": [[round(t, 2), e] for t, e in (services.events if services else [])],
-        }
+        return Report(
+            mission=self.mission.name,
+            outcome=Outcome(self.outcome or Outcome.ABORTED),
+            reason=self.reason or ("the run was stopped before it ended" if self.outcome is None else ""),
+            sim_time_s=round(float(self.rig.time), 3) if self.rig is not None else 0.0,
+            wall_time_s=round(time.perf_counter() - self._wall_start, 3),
+            ticks=self.ticks,
+            distance_m=round(self.distance, 3),
+            probes=[dict(p) for p in (services.probes if services else [])],
+            falls=self.falls,
+            regions_entered=self.regions_entered,
+            final_pose=final,
+            seed=self.mission.seed,
+            tree=self.mission.tree if isinstance(self.mission.tree, str) else "inline",
+            warnings=self.warnings,
+            safety_violations=self.safety_violations,
+            events=[[round(t, 2), e] for t, e in (services.events if services else [])],
+        )
 
     def finish(self) -> dict[str, Any]:
         """Write report.json and map.png (and close the recording); return the report."""
@@ -331,7 +335,7 @@ class MissionRunner:
 def write_outputs(out_dir: Path, report: dict[str, Any], runner: MissionRunner | None) -> None:
     """report.json and map.png, whatever state the run is in."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    write_report(out_dir, report)
     try:
         from terraprobe.viz.png import save_map_png
         from terraprobe.terrain.grid import GridGeometry, GridMap
@@ -393,12 +397,10 @@ def run_from_cli(args) -> int:
         for problem in exc.problems:
             print(problem, file=sys.stderr)
         out = Path(args.out) if args.out else Path("out") / Path(str(args.mission)).stem
-        report = {
-            "mission": Path(str(args.mission)).stem, "outcome": "error", "sim_time_s": 0.0, "wall_time_s": 0.0,
-            "ticks": 0, "distance_m": 0.0, "probes": [], "falls": [], "regions_entered": [], "final_pose": None,
-            "reason": "invalid mission", "problems": [str(p) for p in exc.problems],
-        }
-        write_outputs(out, report, None)
+        seed = args.seed  # what the command asked for: the file could not say
+        report = Report(mission=Path(str(args.mission)).stem, outcome=Outcome.ERROR, reason="invalid mission",
+                        seed=seed, tree=args.tree, problems=[str(p) for p in exc.problems])
+        write_outputs(out, report.to_dict(), None)
         return 2
     out = Path(args.out) if args.out else Path("out") / loaded.mission.name
     runner = MissionRunner(loaded, registry, out_dir=out, record=args.record, progress=None if args.quiet else _progress_printer())
@@ -406,16 +408,16 @@ def run_from_cli(args) -> int:
         runner.setup()  # its warnings (e.g. f_hard below the foot load) go to report.json; the rig logs its own
         runner.run()
     except KeyboardInterrupt:
-        runner.outcome, runner.reason = "aborted", "interrupted by the user"
+        runner.outcome, runner.reason = Outcome.ABORTED, "interrupted by the user"
     except MissionError as exc:
-        runner.outcome, runner.reason = "error", "; ".join(str(p) for p in exc.problems)
+        runner.outcome, runner.reason = Outcome.ERROR, "; ".join(str(p) for p in exc.problems)
     except PluginError as exc:  # a plugin failed to build: the robot is stopped, the plugin named
-        runner.outcome, runner.reason = "aborted", str(exc)
+        runner.outcome, runner.reason = Outcome.ABORTED, str(exc)
     except Exception as exc:  # the report names what failed; nothing is lost
-        runner.outcome = "error"
+        runner.outcome = Outcome.ERROR
         runner.reason = f"{type(exc).__name__}: {exc}"
         traceback.print_exc(file=sys.stderr)
     report = runner.finish()
     print(f"{report['outcome']}: {report['reason']}  (sim {report['sim_time_s']:.1f} s, {report['ticks']} ticks, "
           f"{report['distance_m']:.1f} m, {len(report['probes'])} probes) -> {out}")
-    return 0 if report["outcome"] == "reached" else 1
+    return 0 if report["outcome"] == Outcome.REACHED else 1

@@ -236,7 +236,8 @@ class Limits(Strict):
     rate: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = 5.0  # Hz, tree ticks (paper)
 
 
-Outcome = Literal["reached", "fell", "no_path", "timeout", "aborted", "error"]
+#: The values of :class:`terraprobe.report.Outcome` (a test keeps the two equal).
+Outcome = Literal["reached", "fell", "no_path", "stuck", "timeout", "aborted", "error"]
 Band = Annotated[list[Annotated[float, Field(ge=0, le=1)]], Field(min_length=2, max_length=2)]
 
 

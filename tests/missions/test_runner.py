@@ -227,3 +227,27 @@ def test_tick_overhead_benchmark_measures_both_figures_and_restores_perceive(mon
     perceive = next(n for n in runner.tree.root.iterate() if n.name == "perceive")
     assert "update" not in vars(perceive)  # the class's own update again
     assert len(runner.services.probes) == 0 and runner.services.version > 0
+
+
+def test_outcomes_are_one_list():
+    # the schema's expect.outcome accepts exactly the outcomes a report can hold
+    import typing
+
+    from terraprobe.report import Outcome
+    from terraprobe.schema import Outcome as SchemaOutcome
+
+    assert set(typing.get_args(SchemaOutcome)) == {o.value for o in Outcome}
+
+
+def test_an_invalid_mission_report_has_every_key_a_run_has(tmp_path, capsys):
+    from terraprobe import cli
+    from terraprobe.report import Report, Outcome
+
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("terraprobe: 1\nname: bad\n")
+    assert cli.main(["run", str(bad), "--out", str(tmp_path / "out"), "--seed", "4", "--quiet"]) == 2
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert set(Report("x", Outcome.REACHED).to_dict()) <= set(report)
+    assert report["outcome"] == "error" and report["seed"] == 4 and report["events"] == []
+    assert any("goal" in p for p in report["problems"])
+    assert (tmp_path / "out" / "map.png").exists()
