@@ -63,11 +63,16 @@ def cmd_missions_generated(args: Any) -> int:
     else:
         print(metrics.table(results))
         for name, failed in results["failures"].items():
-            if failed:
-                print(f"\n{name}: {len(failed)} runs failed or entered lethal ground")
-                for f in failed[:20]:
-                    print(f"  {f['scenario']} seed {f['seed']}: {f['outcome']}: {f['reason'][:100]}")
-                if len(failed) > 20:
-                    print(f"  ... {len(failed) - 20} more in results.json")
+            if not failed:
+                continue
+            print(f"\n{name}: {len(failed)} runs failed or entered lethal ground, by cause")
+            groups: dict[tuple[str, str], list[dict]] = {}
+            for f in failed:
+                groups.setdefault((f["outcome"], f["cause"]), []).append(f)
+            for (outcome, cause), runs in sorted(groups.items(), key=lambda kv: -len(kv[1])):
+                where = ", ".join(f"{r['scenario']}" + (f" (entered {'+'.join(r['entered_lethal'])})" if r["entered_lethal"] else "")
+                                  for r in runs[:8])
+                more = f", ... {len(runs) - 8} more" if len(runs) > 8 else ""
+                print(f"  {len(runs):3d} x {outcome}: {cause[:80]}\n        {where}{more}")
         print("\n" + "  ".join(f"{k}: {v}" for k, v in paths.items()), file=sys.stderr)
     return 0
