@@ -72,8 +72,16 @@ def find_mission(name_or_path: str | Path) -> Path:
 
 # --------------------------------------------------------------------------- overrides
 def apply_overrides(data: dict[str, Any], overrides: Iterable[str], locator: Locator) -> list[Problem]:
-    """Apply ``KEY=VALUE`` overrides in place (VALUE is YAML: ``0.1``, ``[1, 2]``, ``soft``)."""
+    """Apply ``KEY=VALUE`` overrides in place (VALUE is YAML: ``0.1``, ``[1, 2]``, ``soft``).
+
+    ``plugins.KIND.use=OTHER`` also drops the mission file's ``plugins.KIND.with`` keys (they
+    were the old plugin's parameters); ``plugins.KIND.with.KEY=...`` overrides are kept."""
     problems: list[Problem] = []
+    swapped: set[str] = set()  # plugin kinds whose `use` an override changed
+    given_with: dict[str, set[str]] = {}  # plugin kind -> the `with` keys overrides set
+    plugins = data.get("plugins") if isinstance(data.get("plugins"), dict) else {}
+    file_with = {kind: set(ref["with"]) for kind, ref in plugins.items()
+                 if isinstance(ref, dict) and isinstance(ref.get("with"), dict)}
     for raw in overrides:
         label = f"--set {raw}"
         key, sep, value_text = raw.partition("=")
@@ -109,6 +117,8 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str], locator: Loc
                     break
                 parts.append(piece)
                 if last:
+                    if len(parts) == 3 and parts[0] == "plugins" and piece == "use" and target.get("use") != value:
+                        swapped.add(str(parts[1]))
                     target[piece] = value
                 else:
                     target = target.setdefault(piece, {})
@@ -118,6 +128,13 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str], locator: Loc
                 break
         if ok:
             locator.overrides[tuple(parts)] = label
+            if len(parts) >= 4 and parts[0] == "plugins" and parts[2] == "with":
+                given_with.setdefault(str(parts[1]), set()).add(str(parts[3]))
+    for kind in swapped:
+        ref = data.get("plugins", {}).get(kind)
+        if isinstance(ref, dict) and isinstance(ref.get("with"), dict):
+            for key in file_with.get(kind, set()) - given_with.get(kind, set()):
+                ref["with"].pop(key, None)
     return problems
 
 

@@ -373,3 +373,13 @@ def test_builtin_plugin_parameters_through_the_cli(tmp_path, capsys, monkeypatch
     assert f"{path}:{line}: plugins.force_sensor.with.nosie_std: unknown key 'nosie_std' (did you mean 'noise_std'?)" in out
     assert "plugins.segmenter.use: expected one of:" in out and "found 'hvs' (did you mean 'hsv'?)" in out
     assert "--set plugins.path_planner.with.no_such_param=1:1: plugins.path_planner.with.no_such_param:" in out
+
+
+def test_swapping_a_plugin_drops_the_old_plugins_parameters():
+    # plants-on-soft-soil gives the sim sensor {noise_std: 1.5}: the replay sensor takes no such key
+    swapped = load_mission("plants-on-soft-soil", ["plugins.force_sensor.use=constant-test"], None).mission
+    assert swapped.plugins.force_sensor.use == "constant-test" and swapped.plugins.force_sensor.with_ == {}
+    kept = load_mission("plants-on-soft-soil", ["plugins.force_sensor.use=sim"], None).mission  # same name
+    assert kept.plugins.force_sensor.with_ == {"noise_std": 1.5}
+    given = load_mission("plants-on-soft-soil", ["plugins.force_sensor.use=other", "plugins.force_sensor.with.x=1"], None).mission
+    assert given.plugins.force_sensor.with_ == {"x": 1}
