@@ -38,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     val = sub.add_parser("validate", help="validate mission files", description="Validate mission files: prints 'ok' per good file, every problem as FILE:LINE: key.path: message; exit 2 if any is bad.")
     val.add_argument("missions", nargs="+", metavar="MISSION")
     val.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one key before validating (repeatable)")
+    val.add_argument("--tree", default=None, help="validate with this registered tree instead of the mission's")
 
     plug = sub.add_parser("plugins", help="list registered components", description="List every registered component: kind, name, providing distribution; and plugins that failed to load.")
     plug.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -132,9 +133,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
     registry = _registry()
     status = EXIT_OK
+    overrides = [*args.overrides, *([f"tree={args.tree}"] if args.tree else [])]
     for name in args.missions:
         try:
-            load_mission(name, args.overrides, registry)
+            load_mission(name, overrides, registry)
         except MissionError as exc:
             status = EXIT_INVALID
             for problem in exc.problems:
