@@ -6,11 +6,11 @@ is appended to ``OUT/runs.jsonl`` at once, keyed by (scenario, policy, seed), so
 batch resumes without redoing finished runs.
 
 Failures stay with their run: a run that raises is recorded ``error`` with its traceback; a run
-past its wall-clock limit is ended (the pool's children dump every thread's stack with
-:mod:`faulthandler` and exit; on Dask the tick loop checks the limit itself) and recorded
-``error``; a pool child that dies (killed, out of memory) is started again once, then recorded
-``error``; on Dask, the scheduler re-runs a task whose worker died (``retries``) and a task that
-kills workers repeatedly is recorded ``error``.
+past its wall-clock limit is ended by its own tick loop and recorded ``error`` (its report and map
+written); a pool child stuck inside one tick dumps every thread's stack with :mod:`faulthandler`
+and exits, and that stack is its ``error``; a pool child that dies (killed, out of memory) is
+started again once, then recorded ``error``; on Dask, the scheduler re-runs a task whose worker
+died (``retries``) and a task that kills workers repeatedly is recorded ``error``.
 """
 
 from __future__ import annotations
@@ -95,12 +95,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     """Run one batch run in this process and return its row (never raises: a failure is a row
     with outcome ``error`` and the traceback in ``error``)."""
     started = time.perf_counter()
-    row: dict[str, Any] = {
-        "scenario": spec.scenario, "policy": spec.policy, "seed": spec.seed, "outcome": "error",
-        "expected": spec.expected, "falls": 0, "entered_lethal": [], "path_m": 0.0,
-        "oracle_path_m": spec.oracle_path_m, "probes": 0, "regions_met": 0, "probe_time_s": 0.0,
-        "mission_time_s": 0.0, "safety_violations": 0, "wall_time_s": 0.0, "reason": "", "error": None,
-    }
+    row = _blank_row(spec)
     runner = None
     try:
         from terraprobe.loader import load_mission
@@ -131,9 +126,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             "mission_time_s": report["sim_time_s"], "safety_violations": len(report["safety_violations"]),
             "reason": report["reason"],
         })
-    except BaseException as exc:  # a broken run is a row, never a broken batch
-        if isinstance(exc, KeyboardInterrupt):
-            raise
+    except Exception as exc:  # a broken run is a row, never a broken batch
         row["outcome"] = "error"
         row["reason"] = f"{type(exc).__name__}: {exc}"
         row["error"] = traceback.format_exc()
@@ -282,12 +275,16 @@ def run_pool(specs: Sequence[RunSpec], workers: int, on_row: Callable[[dict[str,
     return stats
 
 
-def _error_row(spec: RunSpec, reason: str, trace: str, wall: float) -> dict[str, Any]:
+def _blank_row(spec: RunSpec) -> dict[str, Any]:
+    """A run's row before it has done anything (outcome ``error`` until it reports)."""
     return {"scenario": spec.scenario, "policy": spec.policy, "seed": spec.seed, "outcome": "error",
             "expected": spec.expected, "falls": 0, "entered_lethal": [], "path_m": 0.0,
             "oracle_path_m": spec.oracle_path_m, "probes": 0, "regions_met": 0, "probe_time_s": 0.0,
-            "mission_time_s": 0.0, "safety_violations": 0, "wall_time_s": round(wall, 2), "reason": reason,
-            "error": trace or reason}
+            "mission_time_s": 0.0, "safety_violations": 0, "wall_time_s": 0.0, "reason": "", "error": None}
+
+
+def _error_row(spec: RunSpec, reason: str, trace: str, wall: float) -> dict[str, Any]:
+    return {**_blank_row(spec), "wall_time_s": round(wall, 2), "reason": reason, "error": trace or reason}
 
 
 def run_dask(specs: Sequence[RunSpec], scheduler: str, on_row: Callable[[dict[str, Any]], None], retries: int = 1) -> None:
