@@ -1,7 +1,7 @@
 """Batch figures: the same small batch on one local worker and on two.
 
 ``bench_batch_1_s`` / ``bench_batch_2_s``: wall seconds of a batch of six short generated `paper`
-scenarios (5 to 8 m courses, seed 0) under the default policy, on a pool of one and of two
+scenarios (6 to 8 m courses, seed 0) under the default policy, on a pool of one and of two
 worker processes; ``bench_batch_speedup_2``: their ratio (the goal is >= 1.8 on two free cores).
 Runs are independent processes, so the ratio measures what the pool loses to starting and
 joining them and to runs of unequal length at the end of the batch. Medians of ``repeats`` (1).
@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 N_SCENARIOS = 6
-SIZES = (5.0, 8.0)
+SIZES = (6.0, 8.0)
 
 
 def _batch_seconds(root: Path, workers: int, out: Path) -> float:

@@ -47,6 +47,8 @@ from scipy.sparse.csgraph import dijkstra
 FAMILIES = ("paper", "corridors", "unsolvable")
 #: Course lengths (m) drawn uniformly, start at x = 0 and goal at x = L, both on y = 0.
 DEFAULT_SIZES = (10.0, 60.0)
+#: m, the shortest course: room for a patch 3 m from the start and 2.5 m from the goal.
+MIN_COURSE_M = 6.0
 HALF_WIDTH_M = 5.0  # m, the course spans y in [-5, 5]
 #: Raster (m) of the ground-truth solvability search.
 TRUTH_RESOLUTION_M = 0.1
@@ -318,8 +320,8 @@ def make_scenario(index: int, seed: int, family: str = "paper", sizes: Sequence[
     if family not in FAMILIES:
         raise ValueError(f"unknown family {family!r}; expected one of {', '.join(FAMILIES)}")
     lo, hi = float(sizes[0]), float(sizes[-1])
-    if not 4.0 <= lo <= hi <= 1000.0:
-        raise ValueError(f"sizes must be [min, max] course lengths with 4 <= min <= max <= 1000 m, found {list(sizes)}")
+    if not MIN_COURSE_M <= lo <= hi <= 1000.0:
+        raise ValueError(f"sizes must be [min, max] course lengths with {MIN_COURSE_M:g} <= min <= max <= 1000 m, found {list(sizes)}")
     rng = _scenario_rng(seed, index, family)
     name = f"s{index:03d}"
     for _ in range(MAX_DRAWS):

@@ -19,9 +19,9 @@ COMPARED = ("outcome", "falls", "entered_lethal", "path_m", "probes", "mission_t
 
 @pytest.fixture(scope="module")
 def small_batch(tmp_path_factory):
-    """Four short generated `paper` scenarios (5-8 m courses) under the default policy."""
+    """Four short generated `paper` scenarios (6-8 m courses) under the default policy."""
     root = tmp_path_factory.mktemp("scenarios")
-    scenarios.write(scenarios.generate(4, 31, "paper", sizes=(5.0, 8.0)), root)
+    scenarios.write(scenarios.generate(4, 31, "paper", sizes=(6.0, 8.0)), root)
     return root
 
 

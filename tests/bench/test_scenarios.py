@@ -126,3 +126,10 @@ def test_lethal_ground_blocks_and_crossable_ground_does_not():
 def test_an_unknown_family_is_named():
     with pytest.raises(ValueError, match="unknown family 'forest'"):
         S.generate(1, 0, "forest")
+
+
+def test_a_course_too_short_for_a_patch_is_refused():
+    with pytest.raises(ValueError, match="6 <= min"):
+        S.generate(1, 0, "paper", sizes=(5.0, 8.0))
+    for sc in S.generate(10, 2, "paper", sizes=(6.0, 6.0)):  # the shortest course still holds its patches
+        assert sc.mission["world"]["patches"]

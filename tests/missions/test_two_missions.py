@@ -25,7 +25,7 @@ def _same(report: dict) -> dict:
 @pytest.fixture(scope="module")
 def two(tmp_path_factory):
     root = tmp_path_factory.mktemp("two")
-    return [str(p) for p in scenarios.write(scenarios.generate(2, 5, "paper", sizes=(5.0, 7.0)), root)]
+    return [str(p) for p in scenarios.write(scenarios.generate(2, 5, "paper", sizes=(6.0, 7.0)), root)]
 
 
 def _runner(path: str) -> MissionRunner:
