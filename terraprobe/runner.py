@@ -38,6 +38,7 @@ NO_PATH_TICKS = 3
 #: Cells per layer of the maps logged when the mission ends (the live ones use the recorder's
 #: smaller budget): a 50 m x 50 m map at 0.05 m, in full.
 FINAL_MAP_MAX_CELLS = 1_000_000
+#: Numbers the runners of this process: each takes its own blackboard namespace from it.
 _RUNNER_IDS = itertools.count(1)
 #: s the behaviours' one-off setup checks may take together (main thread only, see setup()).
 SETUP_TIMEOUT_S = 15.0
