@@ -87,10 +87,12 @@ class RevealTruth(MissionBehaviour):
         regions = services.mapper.regions
         for rid in regions.ids():
             known = regions.region(rid).collapsibility
-            cells = regions.cells(rid)
-            if known is not None and (rid not in self._seen or len(cells) < (1 + REGROW_FRACTION) * self._seen[rid]
-                                      or rid in services.avoid_regions):
+            if known is not None and (rid not in self._seen or rid in services.avoid_regions):
                 continue
+            size = regions.info(rid).size
+            if known is not None and size < (1 + REGROW_FRACTION) * self._seen[rid]:
+                continue
+            cells = regions.cells(rid)  # only for regions that are looked at
             worst = self._worst(cells)
             if worst is None:
                 services.abort("reveal-truth needs a rig with ground truth (a simulated rig)")

@@ -160,9 +160,10 @@ class _Draw:
         length = float(rng.uniform(1.5, 3.0))
         n_gaps = int(rng.integers(1, 3))
         widths = [float(rng.uniform(2.0, 3.0)) for _ in range(n_gaps)]
-        centres = [0.0] if n_gaps == 1 else [float(rng.uniform(-3.5, -1.8)), float(rng.uniform(1.8, 3.5))]
         if n_gaps == 1:
             centres = [float(rng.uniform(-1.5, 1.5))]
+        else:
+            centres = [float(rng.uniform(-3.5, -1.8)), float(rng.uniform(1.8, 3.5))]
         edges = [-HALF_WIDTH_M]
         for k, (c, w) in enumerate(zip(centres, widths)):
             lo, hi = max(c - w / 2, -HALF_WIDTH_M + 0.2), min(c + w / 2, HALF_WIDTH_M - 0.2)
