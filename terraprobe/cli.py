@@ -26,10 +26,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"terraprobe {__version__}")
     sub = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
 
-    run = sub.add_parser("run", help="run a mission", description="Run a mission against its rig; writes report.json and map.png (and mission.rrd with --record).")
+    run = sub.add_parser("run", help="run a mission", description="Run a mission against its rig; writes report.json, map.png and map.yaml + map.pgm (Nav2), and mission.rrd with --record, mission.mcap with --bag.")
     run.add_argument("mission", metavar="MISSION", help="a mission file or the name of a bundled mission")
     run.add_argument("--out", default=None, help="output folder (default: out/<mission name>)")
     run.add_argument("--record", action="store_true", help="also write a rerun recording, DIR/mission.rrd")
+    run.add_argument("--bag", action="store_true", help="also write a ROS 2 bag, DIR/mission.mcap (needs the ros extra; docs/ros.md)")
     run.add_argument("--tree", default=None, help="use this registered tree instead of the mission's")
     run.add_argument("--seed", type=int, default=None, help="override the mission's seed")
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one mission key, e.g. terrain.resolution=0.1 (repeatable)")
@@ -78,6 +79,25 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--out", required=True, help="folder for the mission files")
     _scenario_options(gen)
 
+    mp = sub.add_parser(
+        "map", help="map a recorded ROS 2 bag offline",
+        description="Run the terrain pipeline over a rosbag2 file (MCAP or sqlite3): RGB-D images, camera_info and tf, "
+                    "plus the probes and the mission a terraprobe bag carries. Writes map.png, map.yaml + map.pgm (Nav2), "
+                    "terrain.mcap (grid_map_msgs/GridMap and OccupancyGrid) and report.json. Needs the ros extra; docs/ros.md.")
+    mp.add_argument("bag", metavar="BAG", help="a .mcap or .db3 file, or a rosbag2 folder")
+    mp.add_argument("--out", default=None, help="output folder (default: out/map-<bag name>)")
+    mp.add_argument("--mission", default=None, help="take terrain, probing and segmenter settings from this mission file (default: the bag's own, else the paper's defaults)")
+    mp.add_argument("--segmenter", default=None, help="segmenter plugin to label the images (default: the mission's; a bag without one: hsv)")
+    mp.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override one mission key, e.g. terrain.resolution=0.1 (repeatable)")
+    topics = mp.add_argument_group("topics and frames")
+    topics.add_argument("--rgb-topic", default="/camera/color/image_raw")
+    topics.add_argument("--depth-topic", default="/camera/depth/image_rect_raw", help="depth registered to the colour image (32FC1 m or 16UC1 mm)")
+    topics.add_argument("--camera-info-topic", default="/camera/color/camera_info")
+    topics.add_argument("--tf-topic", default="/tf")
+    topics.add_argument("--events-topic", default="/terraprobe/events", help="probe results (terraprobe's JSON events)")
+    topics.add_argument("--map-frame", default="map")
+    topics.add_argument("--base-frame", default="base_link")
+
     train = sub.add_parser("train-segmenter", help="train the learned segmenter on rendered frames", description="Render frames with the pybullet rig and train the learned segmenter; writes its weights.")
     train.add_argument("--out", required=True, help="weights file to write (.pt)")
     train.add_argument("--frames", type=int, default=1800, help="rendered training frames")
@@ -103,6 +123,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "tree": _cmd_tree,
         "bench": _cmd_bench,
         "train-segmenter": _cmd_train,
+        "map": _cmd_map,
     }[args.verb]
     try:
         return handler(args)
@@ -217,6 +238,29 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from terraprobe.runner import run_from_cli
 
     return run_from_cli(args)
+
+
+def _cmd_map(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    try:
+        from terraprobe.ros.offline import BagTopics, OfflineMapError, map_bag
+    except ImportError as exc:
+        print(f"terraprobe map needs rosbags: pip install 'terraprobe[ros]' ({exc})", file=sys.stderr)
+        return EXIT_INVALID
+    topics = BagTopics(rgb=args.rgb_topic, depth=args.depth_topic, camera_info=args.camera_info_topic,
+                       tf=args.tf_topic, events=args.events_topic, map_frame=args.map_frame, base_frame=args.base_frame)
+    out = Path(args.out) if args.out else Path("out") / f"map-{Path(args.bag).stem}"
+    try:
+        result = map_bag(args.bag, out, topics=topics, mission=args.mission, segmenter=args.segmenter,
+                         overrides=args.overrides, registry=_registry())
+    except OfflineMapError as exc:
+        print(f"terraprobe map: {exc}", file=sys.stderr)
+        return EXIT_INVALID
+    r = result.report
+    print(f"{r['frames']} frames, {len(r['regions'])} questionable regions, {len(r['probes'])} probes "
+          f"(segmenter {r['segmenter']}) -> {out}")
+    return EXIT_OK
 
 
 def _cmd_train(args: argparse.Namespace) -> int:

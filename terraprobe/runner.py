@@ -66,6 +66,7 @@ class MissionRunner:
         *,
         out_dir: str | Path | None = None,
         record: bool = False,
+        bag: bool = False,
         progress: Callable[[TickInfo], None] | None = None,
     ):
         self.loaded = loaded
@@ -73,6 +74,7 @@ class MissionRunner:
         self.registry = registry
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.record = record
+        self.bag = bag
         self.progress = progress
         self.outcome: Outcome | None = None
         self.reason = ""
@@ -137,14 +139,37 @@ class MissionRunner:
             )
         state = self.rig.state()
         self.trajectory.append((float(state.pose.x), float(state.pose.y)))
+        if self.recorder is not None:
+            self.recorder.set_time(self.rig.time, self.ticks)
+            self._log_robot()
 
     def _make_recorder(self):
-        if not self.record or self.out_dir is None:
+        """The rerun recording (``record``) and the ROS 2 bag (``bag``), heard as one."""
+        if not (self.record or self.bag) or self.out_dir is None:
             return None
-        from terraprobe.viz.recorder import RerunRecorder
+        from terraprobe.viz.recorder import Recorders
 
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        return RerunRecorder(str(self.out_dir / "mission.rrd"), recording_name=self.mission.name)
+        recorders = []
+        if self.record:
+            from terraprobe.viz.recorder import RerunRecorder
+
+            recorders.append(RerunRecorder(str(self.out_dir / "mission.rrd"), recording_name=self.mission.name))
+        if self.bag:
+            import yaml
+
+            from terraprobe.ros.bag import BagRecorder
+
+            bag = self.out_dir / "mission.mcap"
+            bag.unlink(missing_ok=True)  # a new run's bag replaces the last one, like report.json
+            recorders.append(BagRecorder(bag, mission_yaml=yaml.safe_dump(self.loaded.data, sort_keys=False)))
+        return Recorders(recorders)
+
+    def _log_robot(self) -> None:
+        state = self.rig.state()
+        self.recorder.log_robot((state.pose.x, state.pose.y, state.z, state.pose.yaw), np.asarray(self.trajectory),
+                                roll_pitch=(state.roll, state.pitch))
+        self.recorder.log_tip(self.rig.arm_status().tip)
 
     @property
     def blackboard(self) -> dict[str, Any]:
@@ -250,8 +275,8 @@ class MissionRunner:
 
     def _log_tick(self, info: TickInfo) -> None:
         rec = self.recorder
-        state = self.rig.state()
-        rec.log_robot((state.pose.x, state.pose.y, state.z, state.pose.yaw), np.asarray(self.trajectory))
+        rec.set_time(self.rig.time, self.ticks)  # the tick has stepped the rig: log at its new time
+        self._log_robot()
         rec.log_tree(py_trees.display.unicode_tree(self.tree.root, show_status=True), info.status)
         if self.ticks % max(1, int(round(self.mission.limits.rate))) == 1:
             rec.log_maps(self.mapper.map, self.mission.terrain.lethal_below)
@@ -334,7 +359,8 @@ class MissionRunner:
 
 
 def write_outputs(out_dir: Path, report: dict[str, Any], runner: MissionRunner | None) -> None:
-    """report.json and map.png, whatever state the run is in."""
+    """report.json and map.png, whatever state the run is in; map.yaml + map.pgm (Nav2's
+    map_server) when there is a map."""
     out_dir.mkdir(parents=True, exist_ok=True)
     write_report(out_dir, report)
     try:
@@ -363,6 +389,13 @@ def write_outputs(out_dir: Path, report: dict[str, Any], runner: MissionRunner |
             save_map_png(out_dir / "map.png", grid, title=f"{report['mission']}: {report['outcome']} (no map)")
     except Exception as exc:  # the report is already safe on disk
         print(f"warning: writing map.png failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+    if runner is not None and runner.mapper is not None:
+        try:  # the final traversability for Nav2's map_server (docs/ros.md)
+            from terraprobe.ros.map_server import write_map_server
+
+            write_map_server(out_dir, runner.mapper.map, runner.mission.terrain.lethal_below)
+        except Exception as exc:
+            print(f"warning: writing map.yaml / map.pgm failed: {type(exc).__name__}: {exc}", file=sys.stderr)
 
 
 def _progress_printer(stream=sys.stdout) -> Callable[[TickInfo], None]:
@@ -384,6 +417,12 @@ def run_from_cli(args) -> int:
     from terraprobe.loader import load_mission
     from terraprobe.plugin_manager import load_registry
 
+    if args.bag:
+        import importlib.util
+
+        if importlib.util.find_spec("rosbags") is None:
+            print("error: --bag needs rosbags: pip install 'terraprobe[ros]'", file=sys.stderr)
+            return 2
     registry = load_registry()
     for problem in registry.problems:
         print(f"warning: {problem}", file=sys.stderr)
@@ -404,7 +443,7 @@ def run_from_cli(args) -> int:
         write_outputs(out, report.to_dict(), None)
         return 2
     out = Path(args.out) if args.out else Path("out") / loaded.mission.name
-    runner = MissionRunner(loaded, registry, out_dir=out, record=args.record, progress=None if args.quiet else _progress_printer())
+    runner = MissionRunner(loaded, registry, out_dir=out, record=args.record, bag=args.bag, progress=None if args.quiet else _progress_printer())
     try:
         runner.setup()  # its warnings (e.g. f_hard below the foot load) go to report.json; the rig logs its own
         runner.run()

@@ -1,8 +1,11 @@
 """The ``replay`` force sensor: a recorded force log played back on the mission clock.
 
 A log is a CSV file with the header ``stamp,force_n`` or ``stamp,force_n,valid`` (``valid`` is
-1/0 or true/false) or an NPZ file with arrays ``stamp``, ``force_n`` and optionally ``valid``;
-stamps are seconds, forces newtons. Playback is relative: the log's first stamp maps to the time
+1/0 or true/false), an NPZ file with arrays ``stamp``, ``force_n`` and optionally ``valid``, or a
+ROS 2 bag (rosbag2 MCAP ``.mcap``, sqlite3 ``.db3``, or a bag folder; needs the ``ros`` extra)
+with a ``topic`` of ``geometry_msgs/WrenchStamped`` (the force along ``axis``, times ``scale``,
+stamped by its header) or of a scalar ``std_msgs/Float64`` / ``Float32`` (stamped by the bag's log
+time); stamps are seconds, forces newtons. Playback is relative: the log's first stamp maps to the time
 of ``start(now)``, so a log recorded at any clock replays as the same hold. Every sample is
 flagged by :func:`validity_flags` (NaN, negative beyond ``negative_tolerance``, saturated at
 ``max_force``, a gap above ``max_gap_s``) on top of the log's own ``valid`` column.
@@ -16,10 +19,10 @@ from __future__ import annotations
 import csv
 import os
 from pathlib import Path
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from terraprobe.plugins.sensors.window import MAX_FORCE_N, validity_flags
 from terraprobe.plugins_api import ForceSensor, PluginContext, as_params
@@ -29,12 +32,69 @@ _TRUE = {"1", "true", "yes", "t", "y"}
 _FALSE = {"0", "false", "no", "f", "n"}
 
 
-def load_force_log(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(stamp s, force_n N, valid)`` arrays of a CSV or NPZ force log (see the module doc).
+BAG_SUFFIXES = (".mcap", ".db3")
+WRENCH_AXES = ("x", "y", "z", "norm")
 
-    Raises ValueError naming the file and the row for a malformed log."""
+
+def is_bag(path: str | os.PathLike) -> bool:
+    """Whether ``path`` names a ROS 2 bag (an .mcap or .db3 file, or a folder with metadata.yaml)."""
     path = Path(path)
-    if path.suffix.lower() == ".npz":
+    return path.suffix.lower() in BAG_SUFFIXES or (path.is_dir() and (path / "metadata.yaml").is_file())
+
+
+def load_bag_forces(path: str | os.PathLike, topic: str = "/probe/wrench", axis: str = "z",
+                    scale: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(stamp s, force_n N, valid)`` from a bag's WrenchStamped or scalar topic (module doc).
+
+    Raises ValueError naming the bag and the topic when the topic is absent, empty or of
+    another type."""
+    from rosbags.highlevel import AnyReader
+
+    if axis not in WRENCH_AXES:
+        raise ValueError(f"axis must be one of {', '.join(WRENCH_AXES)}; found {axis!r}")
+    path = Path(path)
+    stamps: list[float] = []
+    forces: list[float] = []
+    try:
+        reader_cm = AnyReader([path])
+    except Exception as exc:
+        raise ValueError(f"{path}: not a readable ROS 2 bag ({type(exc).__name__}: {exc})") from None
+    with reader_cm as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        if not conns:
+            raise ValueError(f"{path}: no topic {topic!r} (topics: {sorted({c.topic for c in reader.connections})})")
+        msgtype = conns[0].msgtype
+        if msgtype not in ("geometry_msgs/msg/WrenchStamped", "std_msgs/msg/Float64", "std_msgs/msg/Float32"):
+            raise ValueError(f"{path}: topic {topic!r} is {msgtype}; expected geometry_msgs/msg/WrenchStamped "
+                             "or a scalar std_msgs/msg/Float64 / Float32")
+        for conn, t_ns, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            if msgtype.endswith("WrenchStamped"):
+                st = msg.header.stamp
+                f = msg.wrench.force
+                value = float(np.sqrt(f.x ** 2 + f.y ** 2 + f.z ** 2)) if axis == "norm" else float(getattr(f, axis))
+                stamps.append(st.sec + st.nanosec * 1e-9)
+            else:
+                value = float(msg.data)
+                stamps.append(t_ns * 1e-9)
+            forces.append(scale * value)
+    if not stamps:
+        raise ValueError(f"{path}: topic {topic!r} holds no samples")
+    order = np.argsort(np.asarray(stamps), kind="stable")  # a bag is ordered by log time, not stamp
+    stamp = np.asarray(stamps, dtype=np.float64)[order]
+    return stamp, np.asarray(forces, dtype=np.float64)[order], np.ones(len(stamp), dtype=bool)
+
+
+def load_force_log(path: str | os.PathLike, *, topic: str = "/probe/wrench", axis: str = "z",
+                   scale: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(stamp s, force_n N, valid)`` arrays of a CSV, NPZ or bag force log (see the module
+    doc); ``topic``, ``axis`` and ``scale`` apply to bags only.
+
+    Raises ValueError naming the file and the row (or the bag and topic) for a malformed log."""
+    path = Path(path)
+    if is_bag(path):
+        stamp, force, valid = load_bag_forces(path, topic, axis, scale)
+    elif path.suffix.lower() == ".npz":
         with np.load(path, allow_pickle=False) as data:
             missing = {"stamp", "force_n"} - set(data.files)
             if missing:
@@ -108,7 +168,13 @@ class ReplayParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     path: Path
-    """The force log (CSV or NPZ); must exist and parse."""
+    """The force log (CSV, NPZ, or a ROS 2 bag); must exist and parse."""
+    topic: str = "/probe/wrench"
+    """Bags only: the WrenchStamped (or Float64 / Float32) topic to read."""
+    axis: Literal["x", "y", "z", "norm"] = "z"
+    """Bags only: the wrench's force component that is the normal force (``norm``: its length)."""
+    scale: float = Field(default=1.0, allow_inf_nan=False)
+    """Bags only: factor on the component (-1 for a sensor that reads compression as negative)."""
     max_force: float = Field(default=MAX_FORCE_N, gt=0, le=10_000)
     """Saturation (N): samples at or above it are invalid."""
     negative_tolerance: float = Field(default=5.0, ge=0)
@@ -122,10 +188,15 @@ class ReplayParams(BaseModel):
         base = (info.context or {}).get("base_dir") if info.context else None
         if not value.is_absolute() and base is not None:
             value = Path(base) / value
-        if not value.is_file():
+        if not (value.is_file() or is_bag(value)):
             raise ValueError(f"force log {str(value)!r} does not exist or is not a file")
-        load_force_log(value)  # fail at validation on a malformed log, naming file and line
         return value
+
+    @model_validator(mode="after")
+    def _parses(self) -> "ReplayParams":
+        # fail at validation on a malformed log, naming file and line (or bag and topic)
+        load_force_log(self.path, topic=self.topic, axis=self.axis, scale=self.scale)
+        return self
 
 
 class ReplayForceSensor(ForceSensor):
@@ -135,7 +206,7 @@ class ReplayForceSensor(ForceSensor):
 
     def __init__(self, params: ReplayParams | dict, context: PluginContext | None = None):
         self.params = params = as_params(ReplayParams, params)
-        stamp, force, valid = load_force_log(params.path)
+        stamp, force, valid = load_force_log(params.path, topic=params.topic, axis=params.axis, scale=params.scale)
         self._rel = stamp - stamp[0]
         self._force = force
         self._valid = validity_flags(

@@ -22,6 +22,7 @@ Entities (map frame, z up, metres; timelines ``sim_time`` (s, mission clock) and
 ``world/trajectory``      LineStrips3D of the robot's positions
 ``world/path``            LineStrips3D of the planned path
 ``world/probes``          Points3D of every probe so far, coloured and labelled by C
+``world/probe_tip``       Points3D, the probe tip
 ``probe/force``           Scalars, the force sensor's normal force (N) at each sample's stamp
 ``probe/collapsibility``  Scalars, C of each probe
 ``tree/status``           TextDocument, the behaviour tree with its status
@@ -52,7 +53,7 @@ from terraprobe.viz.colors import (
     grid_to_image,
 )
 
-__all__ = ["Every", "NullRecorder", "Recorder", "RerunRecorder", "map_entity"]
+__all__ = ["Every", "NullRecorder", "Recorder", "Recorders", "RerunRecorder", "map_entity"]
 
 #: Fixed colour ranges of known scalar layers (others use the data's range).
 LAYER_RANGES: dict[str, tuple[float, float]] = {
@@ -109,8 +110,13 @@ class Recorder(Protocol):
         """Grid layers as pictures (``roi`` = (xmin, ymin, xmax, ymax) m crops them; each is
         strided down to at most ``max_cells`` cells, by default the recorder's own budget)."""
 
-    def log_robot(self, pose_xyz_yaw: Sequence[float], trajectory: Any = None) -> None:
-        """Robot pose (x, y, z m; yaw rad) and the (N, 2+) trajectory so far (m)."""
+    def log_robot(self, pose_xyz_yaw: Sequence[float], trajectory: Any = None, *,
+                  roll_pitch: Sequence[float] = (0.0, 0.0)) -> None:
+        """Robot pose (x, y, z m; yaw rad; roll and pitch rad) and the (N, 2+) trajectory so
+        far (m)."""
+
+    def log_tip(self, tip_xyz: Sequence[float]) -> None:
+        """The probe tip's position in the map frame (m), after :meth:`log_robot`."""
 
     def log_path(self, points: Any) -> None:
         """The planned path, (N, 2) m or a :class:`~terraprobe.types.Path`; empty clears it."""
@@ -146,7 +152,11 @@ class NullRecorder:
                  force: bool = False, max_cells: int | None = None) -> None:
         pass
 
-    def log_robot(self, pose_xyz_yaw: Sequence[float], trajectory: Any = None) -> None:
+    def log_robot(self, pose_xyz_yaw: Sequence[float], trajectory: Any = None, *,
+                  roll_pitch: Sequence[float] = (0.0, 0.0)) -> None:
+        pass
+
+    def log_tip(self, tip_xyz: Sequence[float]) -> None:
         pass
 
     def log_path(self, points: Any) -> None:
@@ -363,11 +373,12 @@ class RerunRecorder:
         self._stream.log("world/terrain", rr.Points3D(pts, colors=col, radii=radius))
 
     # -- robot, path, probes ---------------------------------------------------------------
-    def log_robot(self, pose_xyz_yaw: Sequence[float], trajectory: Any = None) -> None:
+    def log_robot(self, pose_xyz_yaw: Sequence[float], trajectory: Any = None, *,
+                  roll_pitch: Sequence[float] = (0.0, 0.0)) -> None:
         if self._closed:
             return
         rr, s = self._rr, self._stream
-        x, y, z, yaw = (float(v) for v in pose_xyz_yaw)
+        x, y, z, yaw = (float(v) for v in pose_xyz_yaw[:4])
         if not self._robot_static:
             self._robot_static = True
             s.log("world/robot", rr.Boxes3D(half_sizes=[TRUNK_HALF_SIZES], colors=[(230, 230, 230)],
@@ -380,6 +391,12 @@ class RerunRecorder:
             pts = _thin(_lift(_xy(trajectory), 0.02), self.trajectory_max_points)
             if len(pts) >= 2:
                 s.log("world/trajectory", rr.LineStrips3D([pts], colors=[(20, 60, 255)], radii=0.02))
+
+    def log_tip(self, tip_xyz: Sequence[float]) -> None:
+        if self._closed:
+            return
+        self._stream.log("world/probe_tip", self._rr.Points3D([[float(v) for v in tip_xyz[:3]]],
+                                                              colors=[(255, 200, 0)], radii=0.02))
 
     def log_path(self, points: Any) -> None:
         if self._closed:
@@ -475,3 +492,62 @@ class RerunRecorder:
             ),
             collapse_panels=False,
         )
+
+
+class Recorders:
+    """Several recorders heard as one (``--record --bag``: rerun and the ROS 2 bag). A recorder
+    that raises is reported on stderr once and dropped; the others go on: a recording must
+    never end a mission."""
+
+    def __init__(self, recorders: Sequence[Any]) -> None:
+        self.recorders = list(recorders)
+        self.enabled = any(getattr(r, "enabled", True) for r in self.recorders)
+
+    def _each(self, method: str, *args: Any, **kwargs: Any) -> None:
+        for rec in list(self.recorders):
+            try:
+                getattr(rec, method)(*args, **kwargs)
+            except Exception as exc:
+                import sys
+
+                print(f"warning: {type(rec).__name__}.{method} failed ({type(exc).__name__}: {exc}); "
+                      f"that recording stops here", file=sys.stderr)
+                self.recorders.remove(rec)
+                try:
+                    rec.close()
+                except Exception:
+                    pass
+
+    def set_time(self, sim_time_s: float, tick: int) -> None:
+        self._each("set_time", sim_time_s, tick)
+
+    def log_frame(self, frame: Any, segmentation: Any = None, *, force: bool = False) -> None:
+        self._each("log_frame", frame, segmentation, force=force)
+
+    def log_maps(self, grid_map: GridMap, lethal_below: float = 0.2, **kwargs: Any) -> None:
+        self._each("log_maps", grid_map, lethal_below, **kwargs)
+
+    def log_robot(self, pose_xyz_yaw: Sequence[float], trajectory: Any = None, *,
+                  roll_pitch: Sequence[float] = (0.0, 0.0)) -> None:
+        self._each("log_robot", pose_xyz_yaw, trajectory, roll_pitch=roll_pitch)
+
+    def log_tip(self, tip_xyz: Sequence[float]) -> None:
+        self._each("log_tip", tip_xyz)
+
+    def log_path(self, points: Any) -> None:
+        self._each("log_path", points)
+
+    def log_probe(self, point_xy: Sequence[float], force_n: float, collapsibility: float) -> None:
+        self._each("log_probe", point_xy, force_n, collapsibility)
+
+    def log_force(self, stamp: float, force_n: float) -> None:
+        self._each("log_force", stamp, force_n)
+
+    def log_tree(self, text: str, status: str) -> None:
+        self._each("log_tree", text, status)
+
+    def log_event(self, text: str, level: str = "INFO") -> None:
+        self._each("log_event", text, level)
+
+    def close(self) -> None:
+        self._each("close")
