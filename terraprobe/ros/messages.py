@@ -290,6 +290,8 @@ def frame_from_messages(rgb_msg, depth_msg, info_msg, camera_pose: np.ndarray) -
 
     k = np.asarray(info_msg.k, dtype=np.float64)
     rgb = image_array(rgb_msg)
+    if rgb.ndim == 2:  # mono8: grey in all three channels
+        rgb = np.repeat(rgb[:, :, None], 3, axis=2)
     depth = image_array(depth_msg)
     depth = np.nan_to_num(depth, nan=0.0, posinf=0.0, neginf=0.0).astype(np.float32)
     intr = CameraIntrinsics(fx=float(k[0]), fy=float(k[4]), cx=float(k[2]), cy=float(k[5]),
