@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import MissionBehaviour, Status
-from terraprobe.forces import sliding_window_mean
+from terraprobe.probe_check import check_press
 from terraprobe.rig import ArmPhase
 from terraprobe.services import PluginCallError
 from terraprobe.terrain import collapsibility
@@ -19,19 +20,35 @@ class ProbeParams(BaseModel):
     hold: float | None = Field(None, gt=0, le=30)  # s of holding; default: probing.window + 0.2 s
 
 
+#: s of samples up to the last tick the arm was seen aiming (the tip hovering: free air).
+AIR_WINDOW_S = 0.3
+
+
+@dataclass(frozen=True)
+class PressRecord:
+    """What the arm did in one press, for :func:`terraprobe.probe_check.check_press`:
+    ``air``: the samples of the last ``AIR_WINDOW_S`` up to the last tick the arm was aiming
+    (the tip hovering above the ground);
+    ``travel``: :attr:`ArmStatus.travel` (m) at the end of the hold."""
+
+    air: tuple[ForceSample, ...]
+    travel: float | None
+
+
 class Probe(MissionBehaviour):
     """RUNNING while the arm yaws, presses and holds and the force window fills; SUCCESS with
-    ``samples`` written. The arm retracts and the sensor stops however the behaviour ends,
-    preemption included."""
+    ``samples`` (the hold's) and ``press`` (a :class:`PressRecord`) written. The arm retracts
+    and the sensor stops however the behaviour ends, preemption included."""
 
     Params = ProbeParams
     reads = ("target",)
-    writes = ("samples",)
+    writes = ("samples", "press")
 
     def initialise(self) -> None:
         services = self.services
         self._samples: list[ForceSample] = []
         self._hold_since: float | None = None
+        self._aimed_at: float | None = None  # the last tick the arm was seen aiming
         self._started = False
         target = self.get("target")
         if target is None:
@@ -44,6 +61,7 @@ class Probe(MissionBehaviour):
             return
         services.rig.stop()
         services.rig.arm_probe(tuple(target.point))
+        services.event(f"pressing at ({target.point[0]:.2f}, {target.point[1]:.2f})")
         self._started = True
 
     def update(self) -> Status:
@@ -62,12 +80,17 @@ class Probe(MissionBehaviour):
         status = services.rig.arm_status()
         if status.phase == ArmPhase.FAULT:
             return self.fail(f"arm fault: {status.detail}")
+        if status.phase == ArmPhase.AIMING:
+            self._aimed_at = services.now()  # the tip hovers: samples up to now are free air
         if status.phase == ArmPhase.HOLDING:
             if self._hold_since is None:
                 self._hold_since = services.now()
             hold = self.params.hold or services.mission.probing.window + 0.2
             if services.now() - self._hold_since >= hold:
                 self.bb.samples = [s for s in self._samples if s.stamp >= self._hold_since]
+                aimed = self._aimed_at
+                air = () if aimed is None else tuple(s for s in self._samples if aimed - AIR_WINDOW_S < s.stamp <= aimed)
+                self.bb.press = PressRecord(air, status.travel)
                 return Status.SUCCESS
             self.feedback_message = f"holding {services.now() - self._hold_since:.1f}/{hold:.1f} s"
         else:
@@ -85,37 +108,46 @@ class Probe(MissionBehaviour):
 
 
 class EstimateCollapsibility(MissionBehaviour):
-    """F_ext = sliding-window mean over the hold, C = max(F_hard - F_ext, 0) / F_hard (Eq. 5).
+    """F_ext = the sliding-window mean over the hold, C = max(F_hard - F_ext, 0) / F_hard (Eq. 5),
+    once :func:`terraprobe.probe_check.check_press` believes the press.
 
-    Writes ``probe``: a dict for the report. FAILURE when no valid sample was taken (an invalid
-    probe leaves the region unknown, and unknown is never safe)."""
+    Writes ``probe``: a dict for the report (``valid``, and ``reason`` when not). FAILURE when the
+    press is not believed (a stale, sparse, erratic or drifting stream, a reading in free air, a
+    force the arm's travel contradicts): the tree presses again (``probing.retries``), then
+    avoids the region. Unknown is never safe."""
 
-    reads = ("samples", "region", "target")
+    reads = ("samples", "press", "region", "target")
     writes = ("probe",)
 
     def update(self) -> Status:
         services = self.services
         samples = self.get("samples") or []
-        force, n = sliding_window_mean(samples, services.mission.probing.window)
+        press = self.get("press")
+        probing = services.mission.probing
+        verdict = check_press(samples, press.air if press is not None else (), press.travel if press is not None else None,
+                              now=services.now(), window_s=probing.window, f_hard=probing.f_hard)
         target = self.get("target")
         rid = self.current_region()
         at = [round(float(v), 3) for v in target.point] if target is not None else None
         truth = services.rig.ground_truth(*target.point) if target is not None else None
+        force = verdict.force_n
         record = {
             "region": truth.patch if truth is not None else None,
             "region_id": rid,
             "at": at,
             "force_n": round(force, 2) if math.isfinite(force) else None,
             "collapsibility": None,
-            "valid": n > 0,
-            "samples": n,
+            "valid": verdict.valid,
+            "samples": verdict.samples,
             "stamp": round(services.now(), 3),
         }
-        if n == 0:
+        if not verdict.valid:
+            record["reason"] = verdict.reason
             services.probes.append(record)
             self.bb.probe = record
-            return self.fail(f"region {rid}: no valid force sample in the window")
-        c = collapsibility(max(force, 0.0), services.mission.probing.f_hard)
+            services.event(f"probe of region {rid} not believed: {verdict.reason}")
+            return self.fail(f"region {rid}: {verdict.reason}")
+        c = collapsibility(max(force, 0.0), probing.f_hard)
         record["collapsibility"] = round(float(c), 3)
         services.probes.append(record)
         self.bb.probe = record
@@ -158,12 +190,16 @@ class RetractArm(MissionBehaviour):
 class AvoidRegion(MissionBehaviour):
     """Mark ``region`` to be avoided (lethal) when it could not be probed (SUCCESS)."""
 
-    reads = ("region", "target")
+    reads = ("region", "target", "probe")
 
     def update(self) -> Status:
         rid = self.current_region()
         if rid is None:
             return self.fail("no region")
-        self.services.avoid_region(rid, "could not be probed")
-        self.services.event(f"region {rid} could not be probed: avoided")
+        probe = self.get("probe")
+        why = "could not be probed"
+        if probe is not None and probe.get("region_id") == rid and not probe.get("valid", True):
+            why = f"could not be probed ({probe.get('reason')})"
+        self.services.avoid_region(rid, why)
+        self.services.event(f"region {rid} {why}: avoided")
         return Status.SUCCESS

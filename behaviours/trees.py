@@ -14,7 +14,13 @@ from __future__ import annotations
 from typing import Any
 
 
-def _probing(timeout_s: float = 20.0) -> dict[str, Any]:
+def _retries(context: Any) -> int:
+    """``probing.retries`` of the mission the tree is built for (2 without one)."""
+    mission = getattr(context, "mission", None)
+    return int(getattr(getattr(mission, "probing", None), "retries", 2))
+
+
+def _probing(timeout_s: float = 20.0, retries: int = 2) -> dict[str, Any]:
     return {
         "sequence": "probe-questionable",
         "children": [
@@ -32,8 +38,12 @@ def _probing(timeout_s: float = 20.0) -> dict[str, Any]:
                             {"behaviour": "select-probe-point", "name": "refine-probe-point"},
                             {"timeout": "final-approach-timeout", "duration": 30.0, "child": {"behaviour": "approach", "name": "final-approach"}},
                             "pause",
-                            {"timeout": "probe-timeout", "duration": timeout_s, "child": "probe"},
-                            "estimate-collapsibility",
+                            # a press the checks do not believe is made again, then given up on
+                            {"retry": "press-again", "attempts": retries + 1, "child": {
+                                "sequence": "press", "children": [
+                                    {"timeout": "probe-timeout", "duration": timeout_s, "child": "probe"},
+                                    "estimate-collapsibility",
+                                ]}},
                             "update-map",
                             "retract-arm",
                             "resume",
@@ -46,8 +56,8 @@ def _probing(timeout_s: float = 20.0) -> dict[str, Any]:
     }
 
 
-def _mission(follow: Any, probing: bool) -> dict[str, Any]:
-    act: list[Any] = [_probing(), follow] if probing else [follow]
+def _mission(follow: Any, probing: bool, retries: int = 2) -> dict[str, Any]:
+    act: list[Any] = [_probing(retries=retries), follow] if probing else [follow]
     return {
         "selector": "mission",
         "children": [
@@ -67,7 +77,7 @@ def _mission(follow: Any, probing: bool) -> dict[str, Any]:
 
 def default_tree(params: Any = None, context: Any = None) -> dict[str, Any]:
     """The paper's navigation with terrain probing."""
-    return _mission("follow-path", probing=True)
+    return _mission("follow-path", probing=True, retries=_retries(context))
 
 
 def vision_only_tree(params: Any = None, context: Any = None) -> dict[str, Any]:

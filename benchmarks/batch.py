@@ -59,6 +59,9 @@ class RunSpec:
     expected: str = "reached"
     out_dir: str | None = None  # where report.json and map.png go (None: nowhere)
     wall_limit_s: float = DEFAULT_WALL_LIMIT_S
+    #: ``--set`` overrides that stand in for the policy's (a run named by what it varies, as
+    #: the fault matrix names its runs by fault); None: the policy's own
+    overrides: tuple[str, ...] | None = None
 
     @property
     def key(self) -> tuple[str, str, int]:
@@ -103,7 +106,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         from terraprobe.runner import MissionRunner
 
         registry = load_registry()
-        loaded = load_mission(spec.mission_path, [*policy_overrides(spec.policy), *BATCH_OVERRIDES, f"seed={spec.seed}"], registry)
+        policy = policy_overrides(spec.policy) if spec.overrides is None else list(spec.overrides)
+        loaded = load_mission(spec.mission_path, [*policy, *BATCH_OVERRIDES, f"seed={spec.seed}"], registry)
         runner = MissionRunner(loaded, registry, out_dir=spec.out_dir)
         runner.setup()
         period = 1.0 / loaded.mission.limits.rate

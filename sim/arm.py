@@ -113,6 +113,11 @@ class ProbeArmFSM:
         return self.phase not in (ArmPhase.STOWED, ArmPhase.FAULT)
 
     @property
+    def contact(self) -> bool:
+        """Whether the current press has met the ground."""
+        return self._contact_t is not None
+
+    @property
     def hold_done(self) -> bool:
         return self.phase is ArmPhase.HOLDING and self.hold_start is not None
 

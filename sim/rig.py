@@ -114,6 +114,7 @@ class PybulletRig(Rig):
         q0 = self._gait.update(0.0, 0.0, 0.0, 0.0, 0.0)
         for j, q in zip(self._leg_joints, q0):
             p.resetJointState(rid, j, q, physicsClientId=c)
+        self._contact_z: float | None = None  # m, the tip's height at the press's first contact
         self._arm = ProbeArmFSM(ARM_BASE_LEN, self._geom.max_extension, reach, mission.probing.f_hard,
                                 prm.press_factor, prm.hold_time)
         self._apply_arm()
@@ -321,6 +322,12 @@ class PybulletRig(Rig):
                 com = self._com()
                 tipping = tipping_limit(self.mass, com, np.array([t[:2] for t in toes]), np.array([tx, ty]))
         arm.tick(self._t, q, qd_pitch, self._tip_force, geometry, lean_done, tipping)
+        if arm.phase is ArmPhase.AIMING or not arm.contact:
+            self._contact_z = None
+        elif self._contact_z is None:  # this control tick met the ground
+            ls = p.getLinkState(rid, self._tip, computeForwardKinematics=1, physicsClientId=c)
+            R = np.asarray(p.getMatrixFromQuaternion(ls[5])).reshape(3, 3)
+            self._contact_z = float(ls[4][2] + R[2, 0] * ARM_BASE_LEN)
         if arm.phase is ArmPhase.RETRACTING or arm.phase is ArmPhase.STOWED:
             self._shift_goal = np.zeros(2)
         self._apply_arm()
@@ -436,7 +443,19 @@ class PybulletRig(Rig):
         ls = p.getLinkState(self._rid, self._tip, computeForwardKinematics=1, physicsClientId=self._cid)
         R = np.asarray(p.getMatrixFromQuaternion(ls[5])).reshape(3, 3)
         tip = np.asarray(ls[4]) + R[:, 0] * ARM_BASE_LEN
-        return ArmStatus(self._arm.phase, (float(tip[0]), float(tip[1]), float(tip[2])), self._arm.detail)
+        return ArmStatus(self._arm.phase, (float(tip[0]), float(tip[1]), float(tip[2])), self._arm.detail,
+                         self._tip_travel(float(tip[2])))
+
+    def _tip_travel(self, tip_z: float) -> float | None:
+        """ArmStatus.travel: the tip's world height at first contact less its height now (m);
+        inf after a press that found no ground; None outside a press. From the tip's pose, not
+        the joint angles alone: a hard press tilts the trunk, which turns the joint on."""
+        arm = self._arm
+        if arm.phase not in (ArmPhase.PRESSING, ArmPhase.HOLDING):
+            return None
+        if self._contact_z is None:
+            return math.inf if arm.phase is ArmPhase.HOLDING else None
+        return max(0.0, self._contact_z - tip_z)
 
     def arm_reach(self) -> tuple[float, float]:
         return self._arm.reach

@@ -49,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     tree.add_argument("--dot", action="store_true", help="print Graphviz dot")
     tree.add_argument("--tree", default=None, help="show this registered tree instead of the mission's")
 
-    bench = sub.add_parser("bench", help="benchmarks", description="Benchmarks: 'perf' (speed figures), 'missions' (success, falls, probes; bundled or generated), 'generate' (scenarios alone).")
+    bench = sub.add_parser("bench", help="benchmarks", description="Benchmarks: 'perf' (speed figures), 'missions' (success, falls, probes; bundled or generated), 'faults' (the force-fault matrix), 'generate' (scenarios alone).")
     bsub = bench.add_subparsers(dest="bench_verb", required=True, metavar="SUITE")
     perf = bsub.add_parser("perf", help="performance figures, one JSON object", description="Performance figures (medians over repeated runs) as one JSON object.")
     perf.add_argument("--json", action="store_true", help="print only the JSON object (default prints it too)")
@@ -73,6 +73,16 @@ def build_parser() -> argparse.ArgumentParser:
     gen_opts.add_argument("--report-only", action="store_true", help="run nothing: tabulate the runs in --out so far, over the scenarios every policy has finished")
     gen_opts.add_argument("--wall-limit", type=float, default=900.0, metavar="S", help="wall-clock seconds one run may take before it is recorded as error (default 900)")
     _scenario_options(gen_opts)
+    flt = bsub.add_parser(
+        "faults", help="the force-fault matrix: every injected sensor fault x ground x seed",
+        description="Run the force-fault matrix (docs/reliability.md): each fault of the faulty force sensor, over hard, soft "
+                    "and collapsible ground, at each seed, as missions; writes runs.jsonl, faults.json and faults.md (a table) to --out.")
+    flt.add_argument("--out", default="out/bench-faults", help="output folder (default out/bench-faults)")
+    flt.add_argument("--faults", default=None, help="comma-separated faults (default: all; 'none', the baseline, is always run)")
+    flt.add_argument("--grounds", default="hard,soft,collapsible", help="comma-separated grounds (default hard,soft,collapsible)")
+    flt.add_argument("--seeds", type=int, default=5, metavar="N", help="seeds 0..N-1 (default 5)")
+    flt.add_argument("--workers", type=int, default=None, help="local worker processes (default: every core)")
+    flt.add_argument("--resume", action="store_true", help="go on with the matrix in --out, redoing no finished run")
     gen = bsub.add_parser("generate", help="write generated scenarios as mission files",
                           description="Write N seeded scenarios as mission files (plus scenarios.json with their ground truth).")
     gen.add_argument("n", type=int, metavar="N")
@@ -211,6 +221,18 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         progress = None if args.json else (lambda msg: print(msg, file=sys.stderr))
         figures = perf(only, args.repeats, progress)
         print(json.dumps(figures, indent=None if args.json else 2, sort_keys=False))
+        return EXIT_OK
+    if args.bench_verb == "faults":
+        from terraprobe.benchmarks.fault_bench import format_table, run_matrix
+
+        split = lambda v: [x.strip() for x in v.split(",") if x.strip()] if v else None  # noqa: E731
+        try:
+            table = run_matrix(args.out, faults=split(args.faults), grounds=split(args.grounds), seeds=range(args.seeds),
+                               workers=args.workers, resume=args.resume)
+        except (ValueError, FileExistsError) as exc:
+            print(f"terraprobe bench faults: {exc}", file=sys.stderr)
+            return EXIT_INVALID
+        print(format_table(table))
         return EXIT_OK
     if args.bench_verb == "generate":
         from terraprobe.benchmarks.mission_bench import cmd_generate

@@ -53,6 +53,9 @@ class PluginContext:
     #: The blackboard namespace of this mission's keys: each runner has its own, so several
     #: missions can live (and tick) in one process without seeing each other's keys.
     blackboard: str = "/mission"
+    #: The plugin registry the mission was loaded with, so a plugin can build another by name
+    #: (the ``faulty`` force sensor wraps any backend); None outside a run.
+    registry: Any = None
     extras: dict[str, Any] = field(default_factory=dict)
 
 

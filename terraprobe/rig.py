@@ -27,11 +27,18 @@ class ArmPhase(enum.Enum):
 
 @dataclass(frozen=True)
 class ArmStatus:
-    """Arm phase plus the tip position in the map frame (m) and a human-readable detail."""
+    """Arm phase plus the tip position in the map frame (m) and a human-readable detail.
+
+    ``travel`` is how far (m, downwards) the tip has moved past its first contact with the
+    ground in this press, from the arm's joint angles and motor, not from the force sensor; it is
+    ``inf`` when the press ended without finding ground, None while no press is under way (or
+    on a rig that cannot tell). It is what a force reading is checked against: a tip that met
+    the ground and stopped was held up by it; one that went on met little or nothing."""
 
     phase: ArmPhase
     tip: tuple[float, float, float]
     detail: str = ""
+    travel: float | None = None
 
 
 @dataclass(frozen=True)

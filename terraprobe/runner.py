@@ -106,7 +106,7 @@ class MissionRunner:
         from terraprobe.loader import mission_dir
 
         context = PluginContext(mission=mission, seed=mission.seed, rng=rng, base_dir=mission_dir(self.loaded.source),
-                                blackboard=self.namespace)
+                                blackboard=self.namespace, registry=self.registry)
         ref = mission.plugins.rig
         self.rig = create(self.registry, "rig", ref.use, ref.with_, context)
         context.rig = self.rig
@@ -319,7 +319,17 @@ class MissionRunner:
             warnings=self.warnings,
             safety_violations=self.safety_violations,
             events=[[round(t, 2), e] for t, e in (services.events if services else [])],
+            trajectory_hash=self.trajectory_hash(),
         )
+
+    def trajectory_hash(self) -> str:
+        """SHA-256 (hex, 16 digits) of the trajectory's positions (float64, m) and the tick
+        count: a run that repeats exactly, tick for tick and bit for bit, repeats the hash."""
+        import hashlib
+
+        digest = hashlib.sha256(np.asarray(self.trajectory, dtype="<f8").tobytes())
+        digest.update(str(self.ticks).encode())
+        return digest.hexdigest()[:16]
 
     def finish(self) -> dict[str, Any]:
         """Write report.json and map.png (and close the recording); return the report."""

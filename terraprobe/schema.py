@@ -221,6 +221,7 @@ class Probing(Strict):
         Field(default_factory=lambda: [0.4, 0.7])
     )  # m; the reference rig presses F_hard without tipping out to about 0.7 m
     window: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 0.5  # s, sliding mean over the hold
+    retries: Annotated[int, Field(ge=0, le=5)] = 2  # presses again after one not believed
 
     @field_validator("reach")
     @classmethod

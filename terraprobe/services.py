@@ -217,12 +217,16 @@ class MissionServices:
             region = self.mapper.map["region"]
             resolve = self.mapper.regions.resolve
             avoid = np.isin(region, [r for r in map(resolve, self.avoid_regions) if r is not None])
+            # inflated like every lethal cell: a plan that grazes an avoided region is one the
+            # footprint check refuses, and the robot would stand before it
+            avoid = ndimage.binary_dilation(avoid, structure=self._disk(self.footprint_radius + PLANNING_MARGIN))
             cm.cost[avoid] = np.inf
             cm.lethal |= avoid
         return cm
 
-    def _disk(self) -> np.ndarray:
-        offsets = disk_offsets(self.footprint_radius, self.mapper.map.geometry.resolution)
+    def _disk(self, radius: float | None = None) -> np.ndarray:
+        """Boolean structuring element of a disk of ``radius`` m (default the footprint's)."""
+        offsets = disk_offsets(self.footprint_radius if radius is None else radius, self.mapper.map.geometry.resolution)
         n = int(np.abs(offsets).max())
         disk = np.zeros((2 * n + 1, 2 * n + 1), dtype=bool)
         disk[offsets[:, 0] + n, offsets[:, 1] + n] = True

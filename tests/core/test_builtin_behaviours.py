@@ -53,4 +53,4 @@ def test_behaviours_declare_their_blackboard_keys(registry):
     root = build_tree("default", registry, PluginContext(mission=None))
     probe = next(b for b in root.iterate() if b.name == "probe")
     keys = {k.split("/")[-1] for k in probe.bb.read} | {k.split("/")[-1] for k in probe.bb.write}
-    assert keys == {"target", "samples"}
+    assert keys == {"target", "samples", "press"}

@@ -8,7 +8,7 @@ EXPECTED = {
     "terraprobe_segmenters": {"oracle", "hsv", "learned"},
     "terraprobe_path_planners": {"dijkstra", "astar"},
     "terraprobe_probe_planners": {"nearest"},
-    "terraprobe_force_sensors": {"sim", "replay"},
+    "terraprobe_force_sensors": {"sim", "replay", "faulty"},
     "terraprobe_behaviours": {"perceive", "probe", "follow-path", "plan-path"},
     "terraprobe_trees": {"default", "vision-only"},
     "terraprobe_rigs": {"pybullet"},

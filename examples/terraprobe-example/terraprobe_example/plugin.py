@@ -122,12 +122,16 @@ class ConstantParams(BaseModel):
 
 
 class ConstantForceSensor(ForceSensor):
-    """Reads ``force_n`` at ``rate_hz`` from ``start(now)`` on, every sample valid."""
+    """Reads ``force_n`` at ``rate_hz`` from ``start(now)`` on, every sample valid, while the
+    tip is on the ground (the rig's arm pressing or holding) and 0 N while it is in the air,
+    as an ideal sensor would: terraprobe does not believe a force read in free air
+    (docs/reliability.md). Without a rig (a unit test) every sample reads ``force_n``."""
 
     Params = ConstantParams
 
     def __init__(self, params: ConstantParams, context: PluginContext):
         self.params = params
+        self.rig = context.rig
         self._t0: float | None = None
         self._k = 0
 
@@ -139,9 +143,15 @@ class ConstantForceSensor(ForceSensor):
             return []
         period = 1.0 / self.params.rate_hz
         last = int(math.floor((now - self._t0) / period + 1e-9))
-        out = [ForceSample(self._t0 + k * period, self.params.force_n, True) for k in range(self._k, last + 1)]
+        force = self.params.force_n if self._tip_down() else 0.0
+        out = [ForceSample(self._t0 + k * period, force, True) for k in range(self._k, last + 1)]
         self._k = max(self._k, last + 1)
         return out
+
+    def _tip_down(self) -> bool:
+        if self.rig is None:
+            return True
+        return self.rig.arm_status().phase.value in ("pressing", "holding")
 
     def stop(self) -> None:
         self._t0 = None
