@@ -2,6 +2,8 @@
 
 Every per-frame step works on the box of the cells a frame touched, grown by the margin the step
 needs (the geometry window, the footprint radius), so per-frame cost does not grow with the map.
+A growing map (:mod:`.growth`) also places its window on a tile lattice with boxes: there the
+indices are lattice cells, and :meth:`Box.moved` carries a box from one window to the next.
 """
 
 from __future__ import annotations
@@ -56,6 +58,22 @@ class Box:
         if other.empty:
             return self
         return Box(min(self.i0, other.i0), max(self.i1, other.i1), min(self.j0, other.j0), max(self.j1, other.j1))
+
+    def intersect(self, other: "Box") -> "Box":
+        """The cells in both boxes (the empty box when they do not meet)."""
+        box = Box(max(self.i0, other.i0), min(self.i1, other.i1), max(self.j0, other.j0), min(self.j1, other.j1))
+        return EMPTY if box.empty else box
+
+    def moved(self, di: int, dj: int) -> "Box":
+        """This box ``di`` cells along i and ``dj`` along j (the empty box stays empty)."""
+        if self.empty:
+            return self
+        return Box(self.i0 + di, self.i1 + di, self.j0 + dj, self.j1 + dj)
+
+    def contains(self, other: "Box") -> bool:
+        """Whether every cell of ``other`` lies in this box (always true for an empty ``other``)."""
+        return other.empty or (self.i0 <= other.i0 and other.i1 <= self.i1
+                               and self.j0 <= other.j0 and other.j1 <= self.j1)
 
     def within(self, outer: "Box") -> tuple[slice, slice]:
         """Slices that select this box out of an array covering ``outer`` (this box inside it)."""

@@ -8,12 +8,20 @@ fused into ``semantic/<class>`` (:mod:`.semantics`) -> questionable ``region`` i
 -> ``traversability`` (paper Algorithm 1, :mod:`.traversability`). ``costmap`` brings the costmap
 up to date over the boxes changed since its last call (plus the footprint radius).
 
-The map is sized once (from the mission bounds, :func:`terraprobe.mapping.mapper_for`) (cells outside the world do not exist; points that
-fall outside are dropped). Layers (DESIGN section 3), all ``(nx, ny)``: ``elevation`` (m),
-``elevation_variance`` (m^2), ``observed`` (bool), ``slope`` (rad), ``slope_variance``,
-``roughness`` (m), ``roughness_variance``, ``semantic/<class>`` (probability),
+The map is either **fixed** (one geometry for the whole run: cells outside it do not exist and
+points that fall outside are dropped; :func:`terraprobe.mapping.mapper_for` gives a simulated
+mission with moderate bounds its bounds) or **growing** (``growth``, :mod:`.growth`): a dense
+window that grows, then rolls, to hold each frame, over an archive of the tiles it left, so memory
+follows the area seen. A frame first moves the window if it must, then runs the same steps on the
+window; the region registry, the pending boxes and the costmap follow the move. Every consumer
+reads ``mapper.map`` (or ``geometry``, ``costmap(...)``) afresh and sees one consistent window;
+a consumer that keeps per-cell state compares the geometry with the one it last saw.
+
+Layers (DESIGN section 3), all ``(nx, ny)`` over the current geometry: ``elevation`` (m),
+``elevation_variance`` (m^2), ``observed`` (bool), ``slope`` (rad), ``slope_variance`` (rad^2),
+``roughness`` (m), ``roughness_variance`` (m^2), ``semantic/<class>`` (probability),
 ``semantic_variance/<class>``, ``region`` (int32, 0 = none), ``collapsibility``,
-``collapsibility_variance``, ``traversability``, ``traversability_variance``.
+``collapsibility_variance``, ``traversability``, ``traversability_variance`` (unitless).
 """
 
 from __future__ import annotations
@@ -35,6 +43,7 @@ from terraprobe.terrain.elevation import cell_heights, fuse_elevation, point_hei
 from terraprobe.terrain.fusion import fuse
 from terraprobe.terrain.geometry import plane_fit, window_cells
 from terraprobe.terrain.grid import GridGeometry, GridMap
+from terraprobe.terrain.growth import GrowingGrid, MapGrowth, MapMemory, Moved
 from terraprobe.terrain.projection import depth_to_points
 from terraprobe.terrain.regions import GAP_CELLS, Regions
 from terraprobe.terrain.semantics import (
@@ -53,17 +62,28 @@ _FLOAT_LAYERS = (
 )
 
 
+def _room(window: int) -> int:
+    """Cells a frame's box is grown by before a growing map makes room for it, so that every
+    step's reach beyond the frame (the plane fit's two half windows of ``window`` cells, the
+    regions' 1 + 2 GAP_CELLS rim) stays off the window's edge."""
+    return max(2 * (window // 2), 1 + 2 * GAP_CELLS) + 1
+
+
 class TerrainMapper:
-    """Global terrain layers over a fixed grid, updated frame by frame (see the module doc)."""
+    """Global terrain layers over a fixed or growing grid, updated frame by frame (see the module
+    doc). ``geometry`` is the (first) grid; ``growth`` makes the map grow from it (its lattice must
+    hold ``geometry``, e.g. ``growth.initial(start_xy)``)."""
 
     def __init__(
         self,
         geometry: GridGeometry,
         config: MapperConfig | None = None,
         classes: tuple[str, ...] = SEMANTIC_CLASSES,
+        growth: MapGrowth | None = None,
     ):
         self.config = config if config is not None else MapperConfig()
         self.map = GridMap(geometry)
+        self._grid = None if growth is None else GrowingGrid(self.map, growth)
         for name in _FLOAT_LAYERS:
             self.map.add(name)
         self.map.add("observed", fill=False, dtype=bool)
@@ -83,7 +103,34 @@ class TerrainMapper:
 
     @property
     def geometry(self) -> GridGeometry:
+        """The current grid (a growing map's changes when a frame moves its window)."""
         return self.map.geometry
+
+    @property
+    def growth(self) -> MapGrowth | None:
+        """How the map grows; None for a fixed map."""
+        return None if self._grid is None else self._grid.growth
+
+    def memory(self) -> MapMemory:
+        """Cells and bytes the terrain layers hold (window plus archived tiles; the costmap
+        adds 7 bytes a window cell)."""
+        if self._grid is not None:
+            return self._grid.memory()
+        shape = self.geometry.shape
+        return MapMemory(shape[0] * shape[1], self.map.nbytes, 0, 0, 0)
+
+    def overview(self, name: str = "traversability", max_cells: int = 4_000_000) -> GridMap:
+        """Layer ``name`` over all that the map holds (a growing map's archive too), sampled
+        down to at most ``max_cells`` cells: what a picture of the whole run shows. A fixed map
+        small enough gives its own layer at full resolution."""
+        if self._grid is not None:
+            return self._grid.overview(name, max_cells)
+        geo = self.geometry
+        step = max(1, int(math.ceil(math.sqrt(geo.shape[0] * geo.shape[1] / max(max_cells, 1)))))
+        values = self.map[name][::step, ::step]
+        out = GridMap(GridGeometry(geo.origin, geo.resolution * step, values.shape))
+        out.add(name, fill=self.map.fill_of(name), dtype=values.dtype)[...] = values
+        return out
 
     @property
     def observed(self) -> np.ndarray:
@@ -111,6 +158,12 @@ class TerrainMapper:
         res = np.float32(geo.resolution)
         fi = np.floor((points[:, 0] - np.float32(geo.origin[0])) / res)
         fj = np.floor((points[:, 1] - np.float32(geo.origin[1])) / res)
+        if self._grid is not None:
+            shift = self._make_room(fi, fj)
+            if shift is not None:  # the same cells, counted from the new window's corner
+                fi += np.float32(shift[0])
+                fj += np.float32(shift[1])
+                geo = self.geometry
         ok = (fi >= 0) & (fi < geo.shape[0]) & (fj >= 0) & (fj < geo.shape[1]) & np.isfinite(points[:, 2])
         if not ok.all():
             points, depth, pixel, fi, fj = points[ok], depth[ok], pixel[ok], fi[ok], fj[ok]
@@ -145,6 +198,46 @@ class TerrainMapper:
         if seg is not None:
             dirty = dirty.union(self._integrate_semantics(seg, pixel, cell, count, box))
         self._update_traversability(dirty)
+
+    # --- a growing map ---------------------------------------------------------------------
+    def _make_room(self, fi: np.ndarray, fj: np.ndarray) -> tuple[int, int] | None:
+        """Move a growing map's window, if needed, to hold the cells ``(fi, fj)`` (float cell
+        indices of the frame's points in the current window; NaN for none) plus every step's
+        margin. Returns the move's shift (window cell (i, j) before is (i + di, j + dj) after),
+        or None when the window stayed."""
+        lo_i, hi_i, lo_j, hi_j = fi.min(), fi.max(), fj.min(), fj.max()
+        if not np.isfinite([lo_i, hi_i, lo_j, hi_j]).all():
+            ok = np.isfinite(fi) & np.isfinite(fj)
+            if not ok.any():
+                return None
+            lo_i, hi_i, lo_j, hi_j = fi[ok].min(), fi[ok].max(), fj[ok].min(), fj[ok].max()
+        m = _room(self.window)
+        need = Box(int(lo_i) - m, int(hi_i) + 1 + m, int(lo_j) - m, int(hi_j) + 1 + m)
+        moved = self._grid.hold(need)
+        if moved is None:
+            return None
+        self._follow(moved)
+        return moved.shift
+
+    def _follow(self, moved: Moved) -> None:
+        """Carry the mapper's own state across a window move: region boxes, pending boxes, the
+        costmap (rebuilt on its next call), and the probe results of regions whose archived cells
+        came back."""
+        geo = self.geometry
+        whole = Box.full(geo.shape)
+        self.regions.moved(geo, self.map["region"], moved.shift)
+        self._pending = self._pending.moved(*moved.shift).intersect(whole)
+        self._cost = None  # the window changed: rebuild it over the new window on the next call
+        self._cost_fresh = False
+        coll, cvar, region = self.map["collapsibility"], self.map["collapsibility_variance"], self.map["region"]
+        for box in moved.restored:
+            ids = np.unique(region[box.slices])
+            for rid in ids[ids > 0].tolist():
+                if rid in self.regions and self.regions.region(rid).collapsibility is not None:
+                    r = self.regions.region(rid)  # cells that were away inherit the current result
+                    seed_cells(coll[box.slices], cvar[box.slices], region[box.slices] == rid, r.collapsibility,
+                               r.collapsibility_variance, overwrite=True)
+                    self._update_traversability(box)
 
     def _integrate_semantics(self, seg: Segmentation, pixel: np.ndarray, cell: np.ndarray,
                              count: np.ndarray, box: Box) -> Box:
@@ -185,7 +278,7 @@ class TerrainMapper:
             r = self.regions.region(rid)
             if r.collapsibility is None:
                 continue
-            box = r.box if rid in reseed else _intersect(r.box, near)
+            box = (r.box if rid in reseed else r.box.intersect(near)).intersect(Box.full(self.geometry.shape))
             if box.empty:
                 continue
             cells = self.map["region"][box.slices] == rid
@@ -246,7 +339,9 @@ class TerrainMapper:
 
         Cached: repeated calls between two ``integrate`` calls cost nothing. The arrays are the
         mapper's own and are updated in place (only where something changed) by later calls; use
-        :meth:`Costmap.copy` to keep a snapshot.
+        :meth:`Costmap.copy` to keep a snapshot. It covers the current geometry: after a growing
+        map's window moved, the next call returns a new costmap over the new window (built once
+        over the whole window) and the old object is no longer updated.
         """
         radius = float(footprint_radius_m)
         if not (math.isfinite(radius) and radius >= 0):
@@ -286,7 +381,7 @@ class TerrainMapper:
         ci, cj = geo.world_to_cell(np.asarray(centre_xy, dtype=float).reshape(1, 2))[0]
         i0, j0 = int(ci) - n // 2, int(cj) - n // 2
         want = Box(i0, i0 + n, j0, j0 + n)
-        have = _intersect(want, Box.full(geo.shape))
+        have = want.intersect(Box.full(geo.shape))
         origin = (geo.origin[0] + i0 * geo.resolution, geo.origin[1] + j0 * geo.resolution)
         local = GridMap(GridGeometry(origin, geo.resolution, (n, n)))
         for name, layer in self.map.layers.items():
@@ -296,7 +391,3 @@ class TerrainMapper:
                 dst[have.within(want)] = layer[have.slices]
         return local
 
-
-def _intersect(a: Box, b: Box) -> Box:
-    box = Box(max(a.i0, b.i0), min(a.i1, b.i1), max(a.j0, b.j0), min(a.j1, b.j1))
-    return EMPTY if box.empty else box

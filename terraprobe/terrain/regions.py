@@ -15,6 +15,11 @@ relabelled, and each new component is matched to the ids it overlaps:
 
 Work per update is bounded by the changed box and the boxes of the regions it touches, never by
 the map size.
+
+On a growing map (:mod:`.growth`) the registry follows the window (:meth:`Regions.moved`): region
+boxes are in window cells and may reach beyond the window, over cells archived in tiles; every
+look at a region's cells (mask, merge, split check) covers the part inside the window. A region
+whose in-window cells all vanished is dropped only when none of it lies beyond the window.
 """
 
 from __future__ import annotations
@@ -102,10 +107,20 @@ class Regions:
         except KeyError:
             raise KeyError(f"no region {region_id}; regions are {self.ids()}") from None
 
+    def moved(self, geometry: GridGeometry, layer: np.ndarray, shift: tuple[int, int]) -> None:
+        """The map's window moved: ``layer`` is the new ``region`` layer over ``geometry``, and a
+        cell (i, j) before is (i + di, j + dj) now (``shift``)."""
+        self.geometry, self.layer = geometry, layer
+        for r in self._regions.values():
+            r.box = r.box.moved(*shift)
+
+    def _in_window(self, box: Box) -> Box:
+        return box.intersect(Box.full(self.layer.shape))
+
     def mask(self, region_id: int) -> tuple[Box, np.ndarray]:
-        """The region's box and the boolean mask of its cells inside that box."""
-        r = self.region(region_id)
-        return r.box, self.layer[r.box.slices] == region_id
+        """The region's box (its part inside the map) and the boolean mask of its cells there."""
+        box = self._in_window(self.region(region_id).box)
+        return box, self.layer[box.slices] == region_id
 
     def cell_indices(self, region_id: int) -> np.ndarray:
         """(N, 2) int cell indices of the region."""
@@ -225,7 +240,7 @@ class Regions:
     def _merge(self, target: int, other: int, box: Box, new: np.ndarray) -> Box:
         """Move region ``other`` into ``target`` (older); returns the box of relabelled cells."""
         t, o = self._regions[target], self._regions.pop(other)
-        sl = o.box.slices
+        sl = self._in_window(o.box).slices
         cells = self.layer[sl] == other
         self.layer[sl][cells] = target
         new[new == other] = target
@@ -236,23 +251,27 @@ class Regions:
             t.collapsibility, t.collapsibility_variance = o.collapsibility, o.collapsibility_variance
         elif o.collapsibility is not None and o.collapsibility != t.collapsibility:
             self._reseed.add(target)
-        return o.box
+        return self._in_window(o.box)
 
     def _check_split(self, rid: int) -> tuple[Box, set[int]]:
         """Re-check the connectivity of region ``rid`` over its box; split or drop it if needed."""
         r = self._regions[rid]
-        sl = r.box.slices
+        here = self._in_window(r.box)
+        whole = here == r.box  # no part of the region lies beyond the map's window
+        sl = here.slices
         m = self.layer[sl] == rid
         lab, n = components(m)
         if n == 0:
-            del self._regions[rid]
+            if whole:
+                del self._regions[rid]
             return EMPTY, set()
         objects = ndimage.find_objects(lab)
-        boxes = [Box(r.box.i0 + s[0].start, r.box.i0 + s[0].stop, r.box.j0 + s[1].start, r.box.j0 + s[1].stop)
+        boxes = [Box(here.i0 + s[0].start, here.i0 + s[0].stop, here.j0 + s[1].start, here.j0 + s[1].stop)
                  for s in objects]
-        if n == 1:
-            r.box = boxes[0]  # shrink to fit
-            return EMPTY, set()
+        if n == 1 or not whole:
+            if whole:
+                r.box = boxes[0]  # shrink to fit
+            return EMPTY, set()  # a region reaching beyond the window may join up out there
         sizes = np.bincount(lab.ravel(), minlength=n + 1)[1:]
         keep = int(np.argmax(sizes)) + 1
         r.box = boxes[keep - 1]
