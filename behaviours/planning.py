@@ -32,6 +32,22 @@ def nearest_free(costmap, xy: tuple[float, float], radius: float) -> tuple[float
     return (float(best[0]), float(best[1]))
 
 
+def goal_on_map(geometry, goal: tuple[float, float], inset_m: float) -> tuple[float, float]:
+    """``goal`` (m) when it lies on the map's grid ``geometry``, else the point of the map nearest
+    it, ``inset_m`` (m) inside the map's edge: a growing map holds only what was seen near the
+    robot, so a far goal is planned toward through the unknown ground between (costed, never
+    stepped on unseen: the safety check keeps the footprint out of unknown cells), and the
+    nearer point moves out with the map as the robot walks."""
+    cell = geometry.world_to_cell(np.atleast_2d(goal))
+    if geometry.inside(cell)[0]:
+        return (float(goal[0]), float(goal[1]))
+    x0, y0, x1, y1 = geometry.bounds
+    half = 0.5 * geometry.resolution  # to the centre of the edge cell at least
+    dx = min(max(inset_m, half), 0.5 * (x1 - x0))
+    dy = min(max(inset_m, half), 0.5 * (y1 - y0))
+    return (float(np.clip(goal[0], x0 + dx, x1 - dx)), float(np.clip(goal[1], y0 + dy, y1 - dy)))
+
+
 class PlanPathParams(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
     #: keep the current path unless a new one is cheaper by this fraction: with two near-equal
@@ -55,7 +71,8 @@ class PlanPath(MissionBehaviour):
     than ``hysteresis`` than when it was planned, left behind (the robot more than 0.3 m off
     it), when the map's revision changed (probe results, avoided regions, blind ground), and
     every ``replan_period`` s for the routes new frames opened. FAILURE on a typed "no path"
-    (the runner turns it into outcome ``no_path``).
+    (the runner turns it into outcome ``no_path``). A goal beyond a growing map's edge is planned
+    toward through its nearest point on the map (:func:`goal_on_map`).
     """
 
     Params = PlanPathParams
@@ -84,7 +101,8 @@ class PlanPath(MissionBehaviour):
             self._checked.remember(services, state, path, True)
             return Status.SUCCESS
         self._checked.forget()
-        goal = tuple(services.mission.goal.position)
+        goal = goal_on_map(costmap.geometry, tuple(services.mission.goal.position),
+                           services.footprint_radius + costmap.geometry.resolution)
         label = f"path planner {services.mission.plugins.path_planner.use!r}"
         try:
             try:

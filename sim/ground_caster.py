@@ -43,13 +43,17 @@ def light_intensity(light_direction=None) -> np.float32:
 class Floors:
     """Horizontal floors over a raster: ``level[i, j]`` indexes ``heights`` (m, highest first)
     for cell (i, j) of ``grid``, -1 where no floor is drawn (under an opaque cover); the texture
-    (``S x S x 3`` uint8, rows top first) repeats every ``tile`` m."""
+    (``S x S x 3`` uint8, rows top first) repeats every ``tile`` m. A world too wide to raster
+    whole has plain ground beyond ``grid``: ``outer`` (xmin, ymin, xmax, ymax; m) holds the floor
+    ``heights[outer_level]`` wherever ``grid`` does not reach (None: nothing beyond ``grid``)."""
 
     grid: Grid
     level: np.ndarray
     heights: np.ndarray
     texture: np.ndarray
     tile: float
+    outer: tuple[float, float, float, float] | None = None
+    outer_level: int = 0
     _rays: dict = field(default_factory=dict, repr=False)
     _shades: dict = field(default_factory=dict, repr=False)
 
@@ -83,6 +87,8 @@ class Floors:
                 ok = (ddz < 0) & (t >= near) & (t <= far) & (gi >= 0) & (gi < g.nx) & (gj >= 0) & (gj < g.ny)
             cell = np.where(ok, gi, 0).astype(np.intp) * g.ny + np.where(ok, gj, 0).astype(np.intp)
             hit = ok & (level[cell] == li)
+            if self.outer is not None and li == self.outer_level:  # the plain ground beyond the raster
+                hit |= self._beyond(t, ddx, ddy, ddz, (cx, cy), (near, far), gi, gj)
             scale = f32(g.res / self.tile)  # grid cells -> texture tiles
             ux, uy = (gi + f32(g.x0 / g.res)) * scale, (gj + f32(g.y0 / g.res)) * scale
             on = ~hit & (ddz < 0) & (t < far)  # rays that passed this plane within range go on
@@ -101,6 +107,16 @@ class Floors:
         colours = np.take(self._shaded(light_intensity(light_direction)), row * S + col)
         rgb = colours.view(np.uint8).reshape(n, 4)[:, :3]
         return depth.reshape(k.height, k.width), rgb.reshape(k.height, k.width, 3)
+
+    def _beyond(self, t, ddx, ddy, ddz, c, clip, gi, gj) -> np.ndarray:
+        """Rays that meet the floor at optical depth ``t`` within ``outer`` but off the raster."""
+        g, (x0, y0, x1, y1) = self.grid, self.outer
+        f32 = np.float32
+        with np.errstate(invalid="ignore"):
+            x, y = c[0] + t * ddx, c[1] + t * ddy
+            off = ~((gi >= 0) & (gi < g.nx) & (gj >= 0) & (gj < g.ny))
+            return ((ddz < 0) & (t >= clip[0]) & (t <= clip[1]) & off
+                    & (x >= f32(x0)) & (x < f32(x1)) & (y >= f32(y0)) & (y < f32(y1)))
 
     def _shaded(self, intensity: np.float32) -> np.ndarray:
         """The texture as TinyRenderer shades it (truncated), one packed uint32 RGBX per texel."""

@@ -2,7 +2,10 @@
 
 * Ground: the world (plus a 1.5 m margin) is rasterised at 0.1 m into ground keys (hard, soft,
   collapsible, one key per pit depth; later patches over earlier) and merged into static boxes
-  whose tops are at z = 0. Soft boxes carry pybullet contact stiffness/damping; pits are holes
+  whose tops are at z = 0. A world of more than :data:`MAX_GROUND_CELLS` cells (the schema
+  allows 1 km sides) is rasterised only over the box holding its patches, relief, start and goal
+  (plus the margin), and the rest of it is plain ``ground``: four large boxes, and one plain
+  floor for the camera (:func:`ground_grid`). Nothing exists beyond the world and its margin. Soft boxes carry pybullet contact stiffness/damping; pits are holes
   with a floor box at ``-depth``; collapsible cells are a void (floor at ``-VOID_DEPTH``) under
   the crust of :mod:`terraprobe.sim.crust`. The boxes are not drawn: the camera ray-casts
   their tops from the same raster (:class:`terraprobe.sim.ground_caster.Floors`, textured),
@@ -27,7 +30,7 @@ from terraprobe.sim import visuals
 from terraprobe.sim.crust import Crust
 from terraprobe.sim.ground_caster import FLOOR_LIFT, Floors
 from terraprobe.sim.materials import CRUST_THICKNESS, CRUST_TILE_SIZE, PIT_DEPTH, TILE_SIZE, VOID_DEPTH, MaterialSpec
-from terraprobe.sim.raster import Grid, merge_rects
+from terraprobe.sim.raster import Grid, Rect, merge_rects
 from terraprobe.types import SEMANTIC_CLASSES
 
 GROUND_THICKNESS = 0.5  # m
@@ -36,6 +39,41 @@ ROCK_DENSITY = 14.0  # rocks per m^2
 GROUND_FRICTION = 1.0
 
 HARD, SOFT, COLLAPSIBLE, PIT0 = 0, 1, 2, 3
+
+#: Ground cells (TILE_SIZE m) rasterised at most: 4M cells, a 200 m x 200 m world at 0.1 m
+#: (the raster and its lookups hold about 30 bytes a cell while the world is built).
+MAX_GROUND_CELLS = 4_000_000
+
+
+def ground_grid(mission) -> tuple[Grid, tuple[float, float, float, float] | None]:
+    """The raster of the ground keys and, for a world wider than :data:`MAX_GROUND_CELLS`, the
+    extent (xmin, ymin, xmax, ymax; m) of the plain ground around it (None: the raster is the
+    whole world plus MARGIN). The raster's cells lie on the whole world's raster."""
+    world = mission.world
+    full = Grid.over(tuple(world.bounds), TILE_SIZE, MARGIN)
+    if full.nx * full.ny <= MAX_GROUND_CELLS:
+        return full, None
+    spots = [(x, y, x, y) for x, y in (tuple(mission.robot.start[:2]), tuple(mission.goal.position))]
+    boxes = [a.area.bounds() for a in (*world.patches, *world.relief)] + spots
+    x0, y0 = min(b[0] for b in boxes) - MARGIN, min(b[1] for b in boxes) - MARGIN
+    x1, y1 = max(b[2] for b in boxes) + MARGIN, max(b[3] for b in boxes) + MARGIN
+    r = full.res
+    i0, j0 = max(0, int(math.floor((x0 - full.x0) / r))), max(0, int(math.floor((y0 - full.y0) / r)))
+    i1, j1 = min(full.nx, int(math.ceil((x1 - full.x0) / r))), min(full.ny, int(math.ceil((y1 - full.y0) / r)))
+    if (i1 - i0) * (j1 - j0) > MAX_GROUND_CELLS:
+        raise ValueError(f"the world's patches and relief spread over {(i1 - i0) * r:.0f} m x {(j1 - j0) * r:.0f} m: "
+                         f"more than the {MAX_GROUND_CELLS} ground cells of {r} m the rig rasterises")
+    outer = (full.x0, full.y0, full.x0 + full.nx * r, full.y0 + full.ny * r)
+    return Grid(full.x0 + i0 * r, full.y0 + j0 * r, r, i1 - i0, j1 - j0), outer
+
+
+def plain_strips(outer: tuple[float, float, float, float], grid: Grid) -> list[tuple[float, float, float, float]]:
+    """The (xmin, ymin, xmax, ymax) rectangles (m) of ``outer`` that ``grid`` does not cover."""
+    ox0, oy0, ox1, oy1 = outer
+    gx0, gy0 = grid.x0, grid.y0
+    gx1, gy1 = grid.x0 + grid.nx * grid.res, grid.y0 + grid.ny * grid.res
+    strips = [(ox0, oy0, gx0, oy1), (gx1, oy0, ox1, oy1), (gx0, oy0, gx1, gy0), (gx0, gy1, gx1, oy1)]
+    return [b for b in strips if b[2] - b[0] > 1e-9 and b[3] - b[1] > 1e-9]
 
 
 @dataclass
@@ -112,7 +150,11 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
         os.unlink(tex_path)
 
     # ---- ground keys -------------------------------------------------------------------
-    grid = Grid.over(tuple(world.bounds), TILE_SIZE, MARGIN)
+    grid, outer = ground_grid(mission)
+    if outer is not None and world.ground == "collapsible":
+        raise ValueError("world.ground: collapsible ground everywhere needs a crust over the whole world, "
+                         f"too wide for the rig ({MAX_GROUND_CELLS} cells of {TILE_SIZE} m at most); "
+                         "make the ground hard or soft and the collapsible ground patches")
     cx, cy = grid.centres()
     depths: list[float] = []
 
@@ -137,8 +179,12 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
         sim.terrain_bodies.add(body)
         return body
 
+    plain = key_of(world.ground, None)
     top_of = np.array([0.0, 0.0, -VOID_DEPTH] + [-d for d in depths])  # m, by key: its box's top
-    for r in merge_rects(keys, grid):
+    rects = merge_rects(keys, grid)
+    if outer is not None:
+        rects += [Rect(*b, plain) for b in plain_strips(outer, grid)]
+    for r in rects:
         (mx, my), (hx, hy) = r.centre, r.half
         top = float(top_of[r.key])
         spec = materials["soft" if r.key == SOFT else "hard"] if r.key in (HARD, SOFT) else None
@@ -152,12 +198,15 @@ def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: n
     plant_areas = [pt.area for pt in world.patches if pt.cover == "plants"]
     raised = [rel.area for rel in world.relief if rel.kind in ("block", "ramp")]
     tops = top_of[keys]
-    heights = np.unique(tops)[::-1]
+    heights = np.unique(tops if outer is None else np.append(tops, top_of[plain]))[::-1]
     level = np.searchsorted(-heights, -tops).astype(np.int16)
     level[(tops >= 0.0) & visuals.covered_cells(grid, plant_areas, margin=0.15, raised=raised)] = -1
-    sim.floors = Floors(grid, level, heights, texture, visuals.GROUND_TEX_TILE)
+    outer_level = int(np.searchsorted(-heights, -top_of[plain]))
+    sim.floors = Floors(grid, level, heights, texture, visuals.GROUND_TEX_TILE, outer=outer, outer_level=outer_level)
     if floor_mesh:  # for the GUI's own view
         rects = [(r.x0, r.y0, r.x1, r.y1, heights[r.key] + FLOOR_LIFT) for r in merge_rects(level, grid, skip=-1)]
+        if outer is not None:
+            rects += [(*b, heights[outer_level] + FLOOR_LIFT) for b in plain_strips(outer, grid)]
         V, I, UV = visuals.ground_mesh(rects, tex_tile=visuals.GROUND_TEX_TILE)
         sim.floor_bodies = visuals._mesh_bodies(p, cid, V, I, (1, 1, 1, 1), UV, tex)
 

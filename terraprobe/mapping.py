@@ -1,5 +1,14 @@
-"""From a mission to its terrain mapper: the map's geometry (the simulated world's bounds at
-``terrain.resolution``) and the mapper's own config (:class:`terraprobe.terrain.MapperConfig`)."""
+"""From a mission to its terrain mapper: the map's geometry and the mapper's own config
+(:class:`terraprobe.terrain.MapperConfig`).
+
+A simulated mission's world bounds make its map when that is reasonable: a fixed grid over the
+bounds at ``terrain.resolution`` when it has at most :data:`FIXED_MAP_MAX_CELLS` cells (every
+bundled and generated mission; results stay as they were). Wider worlds (the schema allows 1 km
+sides) get a growing map (:mod:`terraprobe.terrain.growth`): its first window covers the robot's
+start, it grows and rolls with what the camera sees, and it never reaches beyond the bounds,
+because for the simulated rig nothing exists there. A map for a real robot, with no world, is
+:func:`growing_mapper` with no bounds.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +17,12 @@ from types import MappingProxyType
 from terraprobe.schema import Mission
 from terraprobe.terrain.config import GeometryWeights, MapperConfig
 from terraprobe.terrain.grid import GridGeometry
+from terraprobe.terrain.growth import MapGrowth
 from terraprobe.terrain.mapper import TerrainMapper
+
+#: The largest fixed map (cells): 2000 x 2000, a 100 m x 100 m world at 0.05 m (about 250 MB of
+#: layers). A world with more cells gets a growing map.
+FIXED_MAP_MAX_CELLS = 4_000_000
 
 
 def mapper_config(mission: Mission) -> MapperConfig:
@@ -23,7 +37,23 @@ def mapper_config(mission: Mission) -> MapperConfig:
     )
 
 
+def growing_mapper(start_xy: tuple[float, float], resolution: float, config: MapperConfig | None = None,
+                   bounds: tuple[float, float, float, float] | None = None) -> TerrainMapper:
+    """A growing map at ``resolution`` (m) whose first window covers ``start_xy`` (m): within
+    ``bounds`` (xmin, ymin, xmax, ymax; m) or, with None, unbounded (its lattice anchored at the
+    start)."""
+    if bounds is None:
+        growth = MapGrowth((float(start_xy[0]), float(start_xy[1])), float(resolution))
+    else:
+        growth = MapGrowth.within(tuple(bounds), float(resolution))
+    return TerrainMapper(growth.initial(tuple(start_xy)), config, growth=growth)
+
+
 def mapper_for(mission: Mission) -> TerrainMapper:
-    """A mapper over ``mission.world.bounds`` at ``mission.terrain.resolution`` (m)."""
-    geometry = GridGeometry.from_bounds(tuple(mission.world.bounds), mission.terrain.resolution)
-    return TerrainMapper(geometry, mapper_config(mission))
+    """The mission's mapper at ``mission.terrain.resolution`` (m): fixed over
+    ``mission.world.bounds`` when that grid is small enough, else growing within them."""
+    bounds = tuple(mission.world.bounds)
+    geometry = GridGeometry.from_bounds(bounds, mission.terrain.resolution)
+    if geometry.shape[0] * geometry.shape[1] <= FIXED_MAP_MAX_CELLS:
+        return TerrainMapper(geometry, mapper_config(mission))
+    return growing_mapper(tuple(mission.robot.start[:2]), mission.terrain.resolution, mapper_config(mission), bounds)

@@ -38,6 +38,8 @@ NO_PATH_TICKS = 3
 #: Cells per layer of the maps logged when the mission ends (the live ones use the recorder's
 #: smaller budget): a 50 m x 50 m map at 0.05 m, in full.
 FINAL_MAP_MAX_CELLS = 1_000_000
+#: Cells along the longer side of the all-unknown map.png a run without a mapper writes.
+NO_MAP_MAX_SIDE_CELLS = 1000
 #: Numbers the runners of this process: each takes its own blackboard namespace from it.
 _RUNNER_IDS = itertools.count(1)
 #: s the behaviours' one-off setup checks may take together (main thread only, see setup()).
@@ -342,7 +344,7 @@ def write_outputs(out_dir: Path, report: dict[str, Any], runner: MissionRunner |
         from terraprobe.terrain.grid import GridGeometry, GridMap
 
         if runner is not None and runner.mapper is not None:
-            grid = runner.mapper.map
+            grid = runner.mapper.overview("traversability")  # a growing map's archive too
             blackboard = runner.blackboard
             path = blackboard.get("path")
             save_map_png(
@@ -358,7 +360,9 @@ def write_outputs(out_dir: Path, report: dict[str, Any], runner: MissionRunner |
             )
         else:
             bounds = tuple(runner.mission.world.bounds) if runner is not None else (0.0, 0.0, 1.0, 1.0)
-            grid = GridMap(GridGeometry.from_bounds(bounds, 0.1))
+            # 0.1 m cells, coarser for a world wider than 100 m: at most 1000 cells a side
+            res = max(0.1, max(bounds[2] - bounds[0], bounds[3] - bounds[1]) / NO_MAP_MAX_SIDE_CELLS)
+            grid = GridMap(GridGeometry.from_bounds(bounds, res))
             grid.add("traversability")
             save_map_png(out_dir / "map.png", grid, title=f"{report['mission']}: {report['outcome']} (no map)")
     except Exception as exc:  # the report is already safe on disk

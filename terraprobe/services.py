@@ -23,6 +23,7 @@ from terraprobe.navigation import disk_offsets, footprint_cells
 from terraprobe.rig import Rig
 from terraprobe.schema import Mission
 from terraprobe.terrain.costmap import Costmap
+from terraprobe.terrain.grid import GridGeometry, regrid_array
 
 #: Radius of the disk the robot's feet and body cover (m); AlienGo: ~0.65 m x 0.3 m trunk, legs
 #: a little wider. Lethal cells are inflated by it and the safety check tests it.
@@ -123,12 +124,30 @@ class MissionServices:
     version: int = 0
     _costmap: Costmap | None = None
     _safety: tuple[np.ndarray, int] | None = None  # padded safety layer, rim (cells)
+    _geometry: GridGeometry | None = None  # the map geometry stood_on and blind cover
     _worker: _Worker = field(default_factory=_Worker)
 
     def __post_init__(self) -> None:
-        self.stood_on = np.zeros(self.mapper.map.geometry.shape, dtype=bool)
-        self.blind = np.zeros(self.mapper.map.geometry.shape, dtype=bool)
+        self._geometry = self.mapper.map.geometry
+        self.stood_on = np.zeros(self._geometry.shape, dtype=bool)
+        self.blind = np.zeros(self._geometry.shape, dtype=bool)
         self.mark_stood_on(self.footprint_radius + START_CLEARANCE)
+
+    def _follow_map(self) -> None:
+        """A growing map moved its window (the geometry changed): move ``stood_on`` and ``blind``
+        with it, cell values at the same world positions (cells that left the window are
+        forgotten: ground stood on there is observed too, and ground found blind is found again),
+        and forget what was derived from the old window."""
+        geo = self.mapper.map.geometry
+        if geo == self._geometry:
+            return
+        self.stood_on = regrid_array(self.stood_on, self._geometry, geo, False)
+        self.blind = regrid_array(self.blind, self._geometry, geo, False)
+        self._unseen.clear()  # keyed by cells of the old window
+        self._geometry = geo
+        self._costmap = None
+        self._safety = None
+        self.version += 1
 
     # --- clock and events ------------------------------------------------------------------
     def now(self) -> float:
@@ -177,6 +196,7 @@ class MissionServices:
     def invalidate(self) -> None:
         """Forget the cached costmap and safety layer (after the maps, the cells stood on or
         the avoided regions changed)."""
+        self._follow_map()
         self._costmap = None
         self._safety = None
         self.version += 1
@@ -198,6 +218,7 @@ class MissionServices:
 
     def costmap(self) -> Costmap:
         """The mapper's costmap, with regions the robot must avoid made lethal (cached)."""
+        self._follow_map()
         if self._costmap is None:
             self._costmap = self.timed(self._compute_costmap)
         return self._costmap
@@ -232,6 +253,7 @@ class MissionServices:
         """The footprint at ``xy`` (m) is blocked by unobserved ground; after
         ``UNSEEN_PATIENCE_TICKS`` such ticks its cells count as lethal for planning until the
         camera sees them (unknown is never safe, and waiting will not reveal them)."""
+        self._follow_map()
         key = tuple(int(v) for v in self.mapper.map.geometry.world_to_cell(np.atleast_2d(xy))[0])
         self._unseen[key] = self._unseen.get(key, 0) + 1
         if self._unseen[key] >= UNSEEN_PATIENCE_TICKS:
@@ -245,6 +267,7 @@ class MissionServices:
     def mark_stood_on(self, radius: float | None = None) -> None:
         """Cells under the feet (within ``radius`` m, default the footprint) are known ground:
         the legs carry the robot there."""
+        self._follow_map()
         state = self.rig.state()
         cells = footprint_cells(self.mapper.map.geometry, state.pose.xy, radius or self.footprint_radius)
         if not self.stood_on[cells[:, 0], cells[:, 1]].all():
@@ -265,6 +288,7 @@ class MissionServices:
 
     def _padded_safety(self) -> tuple[np.ndarray, int]:
         """The safety layer with a rim of footprint radius (cells) of zeros, and that rim."""
+        self._follow_map()
         if self._safety is None:
             self._safety = self.timed(self._compute_safety)
         return self._safety
@@ -302,8 +326,8 @@ class MissionServices:
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         if len(pts) == 0:
             return None
+        padded, rim = self._padded_safety()  # first: it follows a moved map
         geo = self.mapper.map.geometry
-        padded, rim = self._padded_safety()
         offsets = disk_offsets(self.footprint_radius, geo.resolution)
         centre = np.floor((pts - geo.origin) / geo.resolution).astype(np.intp)
         nx, ny = geo.shape

@@ -12,6 +12,11 @@ coarse max-pooled grid, see :func:`coarse_upper_bound`) becomes that limit, so D
 only nodes no farther than the bound and A* only nodes with ``g + h`` below it.
 
 Costs are in metre-equivalents: step length (m) x mean per-metre cost of the two cells.
+
+The costmap's grid may change between calls (a growing map, :mod:`terraprobe.terrain.growth`):
+every call reads its geometry afresh, and the weight cache is keyed by the grid's shape and origin.
+Start and goal must lie on the grid (the ``plan-path`` behaviour hands a far goal's nearest point
+on the map instead).
 """
 
 from __future__ import annotations
@@ -83,7 +88,7 @@ class GridPlanner(PathPlanner):
 
         upper = self._upper_bound(cost, s, g, res, cmin)
         potential = gg.octile_field(shape, g, res) * hscale if self.heuristic else None
-        weights = self._weights(cost, res, g if self.heuristic else None, hscale, potential)
+        weights = self._weights(cost, geo, g if self.heuristic else None, hscale, potential)
         sn, gn = s[0] * ny + s[1], g[0] * ny + g[1]
         if math.isfinite(upper):
             offset = float(potential[s]) if potential is not None else 0.0
@@ -197,8 +202,11 @@ class GridPlanner(PathPlanner):
                 return min(upper, bound)
         return upper
 
-    def _weights(self, cost: np.ndarray, res: float, goal, hscale: float, potential) -> np.ndarray:
-        key = (cost.shape, res, goal, hscale)
+    def _weights(self, cost: np.ndarray, geo, goal, hscale: float, potential) -> np.ndarray:
+        """Edge weights of ``cost`` over grid ``geo``, from the cache where the grid (a growing
+        map's window moves and grows), the goal and the heuristic scale are the same."""
+        res = float(geo.resolution)
+        key = (cost.shape, geo.origin, res, goal, hscale)
         c = self._cache
         if self.params.cache and c is not None and c["key"] == key:
             changed = c["cost"] != cost

@@ -2,7 +2,8 @@
 
 Haddeler et al. 2022, sections 4 and 5.1: depth -> elevation (Eq. 1 fusion) -> slope and roughness
 -> semantics -> questionable regions -> collapsibility (Eq. 5) -> traversability (Algorithm 1) ->
-costmap. :class:`TerrainMapper` ties the steps together frame by frame.
+costmap. :class:`TerrainMapper` ties the steps together frame by frame, over a fixed grid or a
+growing one (:class:`MapGrowth`: a dense window over sparse tiles, :mod:`.growth`).
 """
 
 from terraprobe.terrain.box import Box
@@ -16,7 +17,8 @@ from terraprobe.terrain.costmap import Costmap, cost_from_traversability
 from terraprobe.terrain.elevation import HEIGHT_VARIANCE_FLOOR, cell_heights, point_height_variance
 from terraprobe.terrain.fusion import fuse, fuse_into
 from terraprobe.terrain.geometry import MIN_VALID_FRACTION, PlaneFit, plane_fit, window_cells
-from terraprobe.terrain.grid import GridGeometry, GridMap
+from terraprobe.terrain.grid import GridGeometry, GridMap, regrid_array
+from terraprobe.terrain.growth import GrowingGrid, MapGrowth, MapMemory
 from terraprobe.terrain.mapper import TerrainMapper
 from terraprobe.terrain.projection import (
     D435_BASELINE_M,
@@ -36,6 +38,7 @@ from terraprobe.terrain.semantics import (
     class_fractions,
     semantic_known,
 )
+from terraprobe.terrain.tiles import TileStore
 from terraprobe.terrain.traversability import (
     UNKNOWN_COST,
     costmap_from_traversability,
@@ -60,11 +63,15 @@ __all__ = [
     "Costmap",
     "GridGeometry",
     "GridMap",
+    "GrowingGrid",
+    "MapGrowth",
+    "MapMemory",
     "PlaneFit",
     "Region",
     "RegionInfo",
     "Regions",
     "TerrainMapper",
+    "TileStore",
     "cell_heights",
     "check_collapsibility",
     "class_fractions",
@@ -83,6 +90,7 @@ __all__ = [
     "optical_pose",
     "plane_fit",
     "point_height_variance",
+    "regrid_array",
     "semantic_known",
     "window_cells",
 ]
