@@ -120,3 +120,34 @@ def test_the_cast_floors_look_as_tinyrenderer_draws_them(monkeypatch, light):
         assert seen > 0.9 * len(views) * k.width * k.height
     finally:
         rig.close()
+
+
+def test_plain_ground_beyond_the_raster_is_the_outer_floor():
+    # a 1 m x 1 m raster holding a pit (floor 0.5 m down) inside a 10 m x 10 m plain world at z = 0
+    grid = Grid(4.0, 4.0, 1.0, 1, 1)
+    floors = Floors(grid, np.array([[1]], np.int16), np.array([0.0, -0.5]), _texture(), 2.0,
+                    outer=(0.0, 0.0, 10.0, 10.0), outer_level=0)
+    d, _ = floors.cast(K, _down(4.5, 4.5, 1.0), CLIP)
+    assert d[2, 2] == pytest.approx(1.5 - FLOOR_LIFT, abs=1e-6)  # the pit, from the raster
+    d, _ = floors.cast(K, _down(7.0, 2.0, 1.0), CLIP)
+    np.testing.assert_allclose(d, 1.0 - FLOOR_LIFT, atol=1e-6)  # plain ground all round
+    d, _ = floors.cast(K, _down(12.0, 2.0, 1.0), CLIP)
+    assert np.isinf(d).all()  # beyond the world: nothing
+
+
+def test_a_huge_world_is_rasterised_around_what_is_in_it():
+    from terraprobe.sim.world import MARGIN, ground_grid, plain_strips
+
+    small = mission()
+    full, outer = ground_grid(small)
+    assert outer is None and (full.nx, full.ny) == (100, 80)  # (7 + 3) / 0.1, (5 + 3) / 0.1
+    m = mission(bounds=(-500.0, -500.0, 500.0, 500.0),
+                patches=[{"name": "bush", "area": {"box": [2.0, -1.0, 3.0, 1.0]}, "cover": "plants"}])
+    grid, outer = ground_grid(m)
+    # patches, start (0, 0) and goal (5, 0), plus the 1.5 m margin: x [-1.5, 6.5], y [-2.5, 2.5]
+    # on the world's 0.1 m raster, which starts at -501.5 m
+    assert outer == pytest.approx((-500.0 - MARGIN, -500.0 - MARGIN, 500.0 + MARGIN, 500.0 + MARGIN))
+    assert (grid.x0, grid.y0) == pytest.approx((-1.5, -2.5)) and (grid.nx, grid.ny) == (80, 50)
+    strips = plain_strips(outer, grid)
+    area = sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in strips)
+    assert len(strips) == 4 and area == pytest.approx(1003.0**2 - 8.0 * 5.0)
