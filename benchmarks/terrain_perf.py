@@ -11,6 +11,9 @@ flat ground with Gaussian bumps, pitched 30 deg down, and a plants blob in the l
   ``WALK_STEP_M``: synthetic odometry; the scene moves with the camera, so every frame is the same
   depth and label image at a new pose). Median ms of integrate + costmap per frame, as above;
   ``terrain_update_ms_growing_mean`` and ``_max`` count the window's moves too.
+  ``terrain_update_ms_walk_fixed`` is the like-for-like figure: the same kind of walk, corner to
+  corner, on a fixed 40 m x 40 m map (a walk meets new ground every frame, which the same-pose
+  ``terrain_update_ms`` never does).
 * ``terrain_map_mb_200m_walk``: MB the growing map holds at the end of that walk (window, archived
   tiles and costmap), against ``terrain_map_mb_200m_bbox``, what a fixed map over the walk's
   bounding box holds (the same layers, bytes per cell times cells), and the cells of each.
@@ -42,6 +45,8 @@ INTRINSICS = CameraIntrinsics(fx=277.0, fy=277.0, cx=159.5, cy=119.5, width=320,
 #: WALK_STEP_M (m; 2.5 m/s at 5 Hz keeps the benchmark short, each frame still overlaps the last).
 WALK_SIDE_M = 200.0
 WALK_STEP_M = 0.5
+#: The same kind of walk on a fixed map of this side (m), for the like-for-like figure.
+FIXED_WALK_SIDE_M = 40.0
 
 _BUMPS = np.array([[1.5, 0.3, 0.06, 0.15], [2.5, -0.6, 0.08, 0.2], [3.2, 0.8, 0.05, 0.25]])  # x, y, h, sigma
 
@@ -122,14 +127,28 @@ def costmap_bytes(mapper: TerrainMapper, radius_m: float = 0.35) -> int:
     return sum(a.nbytes for a in (cm.cost, cm.lethal, cm.unknown, cm.questionable))
 
 
-def _time_growing_walk(side_m: float = WALK_SIDE_M) -> dict[str, float]:
-    mapper = growing_mapper((0.0, 0.0), 0.05, MapperConfig())  # no limits: a real robot's map
+def _walk_times(mapper: TerrainMapper, start_xy: tuple[float, float], end_xy: tuple[float, float]) -> list[float]:
+    """ms of integrate + costmap(0.35) for each frame of the walk."""
     times = []
-    for frame, seg in walk_frames((0.0, 0.0), (side_m, side_m)):
+    for frame, seg in walk_frames(start_xy, end_xy):
         t0 = time.perf_counter()
         mapper.integrate(frame, seg)
         mapper.costmap(0.35)
         times.append((time.perf_counter() - t0) * 1e3)
+    return times
+
+
+def _time_fixed_walk(side_m: float = FIXED_WALK_SIDE_M) -> float:
+    """Median ms per frame of the same kind of walk on a fixed map that holds it."""
+    half = side_m / 2
+    mapper = TerrainMapper(GridGeometry.from_bounds((-half, -half, half, half), 0.05), MapperConfig())
+    edge = half - 6.0  # the camera sees 6 m ahead
+    return statistics.median(_walk_times(mapper, (-edge, -edge), (edge, edge))[10:])
+
+
+def _time_growing_walk(side_m: float = WALK_SIDE_M) -> dict[str, float]:
+    mapper = growing_mapper((0.0, 0.0), 0.05, MapperConfig())  # no limits: a real robot's map
+    times = _walk_times(mapper, (0.0, 0.0), (side_m, side_m))
     mem = mapper.memory()
     window_cells = mem.window_cells
     held = mem.nbytes + costmap_bytes(mapper)
@@ -152,6 +171,7 @@ def run(repeats: int = 20) -> dict[str, float]:
     growing map over a 200 m x 200 m walk (with its memory; see the module doc)."""
     _time_map(20.0, 10)  # process warm-up: the first map timed in a fresh process runs ~40 % slower
     out = {"terrain_update_ms": _time_map(20.0, repeats), "terrain_update_ms_100m": _time_map(100.0, repeats)}
+    out["terrain_update_ms_walk_fixed"] = _time_fixed_walk()
     out.update(_time_growing_walk())
     return out
 
