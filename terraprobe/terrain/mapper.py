@@ -231,10 +231,9 @@ class TerrainMapper:
         self._cost_fresh = False
         coll, cvar, region = self.map["collapsibility"], self.map["collapsibility_variance"], self.map["region"]
         for box in moved.restored:
-            ids = np.unique(region[box.slices])
-            for rid in ids[ids > 0].tolist():
-                if rid in self.regions and self.regions.region(rid).collapsibility is not None:
-                    r = self.regions.region(rid)  # cells that were away inherit the current result
+            for rid in sorted(self.regions.adopt(box)):  # ids merged away meanwhile: the current ones
+                r = self.regions.region(rid)
+                if r.collapsibility is not None:  # cells that were away inherit the current result
                     seed_cells(coll[box.slices], cvar[box.slices], region[box.slices] == rid, r.collapsibility,
                                r.collapsibility_variance, overwrite=True)
                     self._update_traversability(box)

@@ -114,6 +114,21 @@ class Regions:
         for r in self._regions.values():
             r.box = r.box.moved(*shift)
 
+    def adopt(self, box: Box) -> set[int]:
+        """Cells of ``box`` came back from a growing map's archive: ids of regions that merged
+        into others while those cells were away take the current id (one that vanished, none).
+        Returns the current ids present in ``box``."""
+        view = self.layer[self._in_window(box).slices]
+        ids = np.unique(view)
+        present: set[int] = set()
+        for rid in ids[ids > 0].tolist():
+            now = self.resolve(rid)
+            if now != rid:
+                view[view == rid] = 0 if now is None else now
+            if now is not None:
+                present.add(now)
+        return present
+
     def _in_window(self, box: Box) -> Box:
         return box.intersect(Box.full(self.layer.shape))
 

@@ -121,17 +121,19 @@ RES = 1 / 16  # m: exact in binary, so both maps put every point in the same cel
 
 
 def _frames(helpers, xs, y=0.0, height=1.0, patch=None):
-    """Down-looking frames at (x, y) for x in ``xs``; ``patch`` (x0, x1, y0, y1) m is labelled
-    plants (class 1)."""
+    """Down-looking frames at (x, y) for x in ``xs``; ``patch`` (x0, x1, y0, y1) m, or a list of
+    them, is labelled plants (class 1)."""
     intr = helpers.SMALL
     u, v = np.meshgrid(np.arange(intr.width), np.arange(intr.height))
+    patches = [] if patch is None else [patch] if np.isscalar(patch[0]) else list(patch)
     for x in xs:
         labels = None
-        if patch is not None:
+        if patches:
             gx = x - (v - intr.cy) / intr.fy * height  # image down = map -x
             gy = y - (u - intr.cx) / intr.fx * height  # image right = map -y
-            x0, x1, y0, y1 = patch
-            labels = ((gx >= x0) & (gx <= x1) & (gy >= y0) & (gy <= y1)).astype(np.uint8)
+            labels = np.zeros(gx.shape, np.uint8)
+            for x0, x1, y0, y1 in patches:
+                labels[(gx >= x0) & (gx <= x1) & (gy >= y0) & (gy <= y1)] = 1
         yield helpers.down_frame(xy=(x, y), height=height, labels=labels)
 
 
@@ -183,6 +185,31 @@ def test_a_probe_reaches_cells_that_were_archived(helpers):
     assert mapper.map.at("collapsibility", patch)[0] == pytest.approx(0.9)
     assert mapper.map.at("traversability", patch)[0] == pytest.approx(0.1)
     assert mapper.costmap(0.3).is_lethal(patch)[0]
+
+
+def test_cells_of_a_region_merged_away_while_archived_come_back_under_the_current_id(helpers):
+    """A small patch P (x 0.3-0.6 m, seen first: id 1) and a long strip S (x 1.2-6 m: id 2).
+    Walking back, the gap between them turns out to be plants too, and S merges into P (the older
+    id) while S's far end is archived with id 2; when it comes back it is region 1, with 1's
+    probe result, never an id the registry does not know."""
+    growth = MapGrowth((-2.0, -2.0), RES, tile_cells=8, max_cells=64)
+    mapper = TerrainMapper(growth.initial((0.0, 0.0), half_size_m=0.75), growth=growth)
+    p, strip, gap = (0.3, 0.6, -0.3, 0.3), (1.2, 6.0, -0.3, 0.3), (0.6, 1.2, -0.3, 0.3)
+    for frame, seg in _frames(helpers, np.arange(0.0, 8.01, 0.25), patch=[p, strip]):
+        mapper.integrate(frame, seg)
+    assert mapper.regions.ids() == [1, 2]
+    for frame, seg in _frames(helpers, np.arange(8.0, 0.49, -0.25), patch=[p, strip, gap]):
+        mapper.integrate(frame, seg)
+    assert mapper.regions.ids() == [1] and mapper.regions.resolve(2) == 1
+    assert mapper.geometry.bounds[2] < 5.0  # S's far end is archived
+    mapper.apply_probe(1, 0.9)
+    for frame, seg in _frames(helpers, np.arange(0.5, 6.01, 0.25), y=1.0):  # beside S, not over it
+        mapper.integrate(frame, seg)
+    far = np.array([[5.0, 0.0]])
+    assert mapper.regions.at(far[0]) == 1
+    assert set(np.unique(mapper.map["region"])) <= {0, 1}
+    assert mapper.map.at("collapsibility", far)[0] == pytest.approx(0.9)
+    assert mapper.costmap(0.3).is_lethal(far)[0]
 
 
 def _data_tiles(mapper: TerrainMapper) -> int:
