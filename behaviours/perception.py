@@ -21,6 +21,23 @@ class Perceive(MissionBehaviour):
     def __init__(self, name: str, params, context) -> None:
         super().__init__(name, params, context)
         self._last_stamp: float | None = None
+        self._last_depth: np.ndarray | None = None
+
+    def _unusable(self, frame) -> str | None:
+        """Why a new frame must not reach the maps, or None: stamped before the last one, no
+        valid depth return at all, or the very same depth image as the last (a real depth
+        camera's noise never repeats bit for bit: the stream is frozen)."""
+        if self._last_stamp is not None and frame.stamp < self._last_stamp:
+            return f"frame stamped {frame.stamp:.2f} s, before the last one ({self._last_stamp:.2f} s)"
+        depth = np.asarray(frame.depth)
+        intr = frame.intrinsics
+        with np.errstate(invalid="ignore"):
+            valid = np.isfinite(depth) & (depth >= intr.min_range) & (depth <= intr.max_range)
+        if not valid.any():
+            return f"frame at {frame.stamp:.2f} s has no valid depth"
+        if self._last_depth is not None and depth.shape == self._last_depth.shape and np.array_equal(depth, self._last_depth):
+            return f"frame at {frame.stamp:.2f} s repeats the last depth image: the camera is frozen"
+        return None
 
     def update(self) -> Status:
         services = self.services
@@ -28,6 +45,12 @@ class Perceive(MissionBehaviour):
             frame = services.call("rig.frame", services.rig.frame)
             if frame.stamp == self._last_stamp:
                 self.feedback_message = f"no new frame since {frame.stamp:.2f} s"
+                return Status.SUCCESS
+            problem = self._unusable(frame)
+            if problem is not None:  # not integrated: the frame age grows, the runner stops the base
+                self._last_stamp = frame.stamp
+                services.perception_problem = problem
+                self.feedback_message = problem
                 return Status.SUCCESS
             seg = services.call(f"segmenter {services.mission.plugins.segmenter.use!r}", services.segmenter.segment, frame)
             if not isinstance(seg, Segmentation) or seg.labels.shape != frame.depth.shape:
@@ -39,6 +62,9 @@ class Perceive(MissionBehaviour):
             return self.plugin_failed(exc)
         services.timed(services.mapper.integrate, frame, seg)
         self._last_stamp = frame.stamp
+        self._last_depth = frame.depth
+        services.last_frame_stamp = float(frame.stamp)
+        services.perception_problem = None
         services.mark_stood_on()
         services.invalidate()
         self.bb.frame = frame

@@ -27,6 +27,7 @@ DEFAULT_PLUGINS: tuple[str, ...] = (
     "terraprobe.plugins.segmenters",
     "terraprobe.plugins.planners",
     "terraprobe.plugins.sensors",
+    "terraprobe.plugins.rigs",
     "terraprobe.behaviours",
     "terraprobe.sim.plugin",
 )

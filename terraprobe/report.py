@@ -49,6 +49,7 @@ class Report:
     safety_violations: list[dict[str, Any]] = field(default_factory=list)
     events: list[list[Any]] = field(default_factory=list)  # [t (s), text]
     trajectory_hash: str | None = None  # same mission and seed, same hash (runner.trajectory_hash)
+    perception_stops: list[dict[str, Any]] = field(default_factory=list)  # {"t", "until", "cause"}
     problems: list[str] | None = None  # an invalid mission's problems, FILE:LINE: key: message
 
     def to_dict(self) -> dict[str, Any]:
@@ -59,7 +60,7 @@ class Report:
             "probes": self.probes, "falls": self.falls, "regions_entered": self.regions_entered,
             "final_pose": self.final_pose, "reason": self.reason, "seed": self.seed, "tree": self.tree,
             "warnings": self.warnings, "safety_violations": self.safety_violations, "events": self.events,
-            "trajectory_hash": self.trajectory_hash,
+            "trajectory_hash": self.trajectory_hash, "perception_stops": self.perception_stops,
         }
         if self.problems is not None:
             out["problems"] = self.problems

@@ -35,6 +35,10 @@ from terraprobe.trees import build_tree
 
 #: Consecutive ticks without a path, robot standing, before the mission ends ``no_path``.
 NO_PATH_TICKS = 3
+#: A tick's move beyond this many times the commanded speed's, plus the slack (m), is an
+#: odometry jump, not walking (the trot sways; a shove does not move a robot 0.5 m in 0.2 s).
+ODOMETRY_JUMP_FACTOR = 3.0
+ODOMETRY_JUMP_SLACK_M = 0.05
 #: Cells per layer of the maps logged when the mission ends (the live ones use the recorder's
 #: smaller budget): a 50 m x 50 m map at 0.05 m, in full.
 FINAL_MAP_MAX_CELLS = 1_000_000
@@ -86,6 +90,9 @@ class MissionRunner:
         self.regions_entered: list[str] = []
         self.warnings: list[str] = []
         self.safety_violations: list[dict] = []
+        self.perception_stops: list[dict] = []  # {"t": s, "until": s or None, "cause": why}
+        self._odometry_jump_at: float | None = None
+        self._odometry_jump = ""
         self.falls: list[dict] = []
         self.services: MissionServices | None = None
         self.tree: py_trees.trees.BehaviourTree | None = None
@@ -204,6 +211,7 @@ class MissionRunner:
         self.ticks += 1
         root = self.tree.root
         if self.services.abort_reason is None and root.status != py_trees.common.Status.SUCCESS:
+            self._check_perception()
             self.rig.step(period)
             self._after_step()
         self._decide(root.status)
@@ -222,22 +230,59 @@ class MissionRunner:
             self.progress(info)
         return info
 
+    def _check_perception(self) -> None:
+        """The safety monitor's perception bound, checked every tick before the rig steps: the
+        base stands still while the newest frame in the maps is older than
+        ``limits.max_frame_age`` or predates an odometry jump (the maps no longer match where
+        the robot thinks it is); each stop, with its cause, goes to ``perception_stops``."""
+        services = self.services
+        now = self.rig.time
+        last = services.last_frame_stamp
+        cause = None
+        if self._odometry_jump_at is not None and (last is None or last <= self._odometry_jump_at):
+            cause = self._odometry_jump
+        elif last is None or now - last > self.mission.limits.max_frame_age:
+            age = "no frame yet" if last is None else f"the newest frame in the maps is {now - last:.1f} s old"
+            cause = age + (f" ({services.perception_problem})" if services.perception_problem else "")
+        else:
+            self._odometry_jump_at = None
+            services.odometry_suspect = False
+        open_stop = self.perception_stops[-1] if self.perception_stops and self.perception_stops[-1]["until"] is None else None
+        if cause is not None:
+            self.rig.stop()
+            if open_stop is None:
+                self.perception_stops.append({"t": round(now, 2), "until": None, "cause": cause})
+                services.event(f"stopped: {cause}")
+        elif open_stop is not None:
+            open_stop["until"] = round(now, 2)
+            services.event(f"perception back after {now - open_stop['t']:.1f} s: going on")
+
     def _after_step(self) -> None:
         state = self.rig.state()
         x, y = float(state.pose.x), float(state.pose.y)
         px, py = self.trajectory[-1]
-        self.distance += math.hypot(x - px, y - py)
+        jump = math.hypot(x - px, y - py)
+        limit = ODOMETRY_JUMP_FACTOR * self.mission.robot.speed / self.mission.limits.rate + ODOMETRY_JUMP_SLACK_M
+        jumped = jump > limit
+        if jumped:  # not a step: no distance walked, no ground stood on, no footprint test
+            self._odometry_jump_at = self.rig.time
+            self._odometry_jump = f"odometry jumped {jump:.2f} m in one tick (at most {limit:.2f} m at {self.mission.robot.speed:g} m/s)"
+        else:
+            self.distance += jump
         self.trajectory.append((x, y))
         truth = self.rig.ground_truth(x, y)
         if truth is not None and truth.patch is not None and truth.patch not in self.regions_entered:
             self.regions_entered.append(truth.patch)
         # a step is the base moving with the arm stowed: a region growing under a standing robot,
         # or the trunk leaning over planted feet to probe, is no step
-        moved = math.hypot(x - px, y - py) > 0.02 and self.rig.arm_status().phase == ArmPhase.STOWED
+        moved = not jumped and jump > 0.02 and self.rig.arm_status().phase == ArmPhase.STOWED
         problem = self.services.footprint_problem(state.pose.xy) if moved else None
         if problem is not None:  # the policy (trusting vision or not) is applied by footprint_problem
             self.safety_violations.append({"t": round(self.rig.time, 2), "at": [round(x, 2), round(y, 2)], "problem": problem})
-        self.services.mark_stood_on()
+        # ground is stood on where odometry can be trusted: not while a jump is unresolved
+        self.services.odometry_suspect = self._odometry_jump_at is not None
+        if not self.services.odometry_suspect:
+            self.services.mark_stood_on()
 
     def _goal_distance(self) -> float:
         return float(np.linalg.norm(self.rig.state().pose.xy - np.asarray(self.mission.goal.position)))
@@ -322,6 +367,7 @@ class MissionRunner:
             safety_violations=self.safety_violations,
             events=[[round(t, 2), e] for t, e in (services.events if services else [])],
             trajectory_hash=self.trajectory_hash(),
+            perception_stops=self.perception_stops,
         )
 
     def trajectory_hash(self) -> str:

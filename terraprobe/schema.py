@@ -235,6 +235,7 @@ class Probing(Strict):
 class Limits(Strict):
     sim_time: Annotated[float, Field(gt=0, le=36_000, allow_inf_nan=False)] = 300.0  # s
     rate: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = 5.0  # Hz, tree ticks (paper)
+    max_frame_age: Annotated[float, Field(gt=0, le=60, allow_inf_nan=False)] = 1.0  # s: older perception stops the base
 
 
 #: The values of :class:`terraprobe.report.Outcome` (a test keeps the two equal).

@@ -111,6 +111,14 @@ class MissionServices:
     avoid_regions: dict[int, str] = field(default_factory=dict)  # region id -> why
     events: list[tuple[float, str]] = field(default_factory=list)
     probes: list[dict] = field(default_factory=list)
+    #: Mission time (s) of the capture of the newest frame integrated into the maps (None:
+    #: none yet). The runner stops the base while it is older than ``limits.max_frame_age``.
+    last_frame_stamp: float | None = None
+    #: Why the newest frames were not integrated (missing, frozen, no depth), or None.
+    perception_problem: str | None = None
+    #: Set by the runner after an odometry jump until a frame captured since arrives: no ground
+    #: counts as stood on meanwhile (the pose may be wrong).
+    odometry_suspect: bool = False
     stood_on: np.ndarray | None = None  # cells the legs have carried the robot on
     blind: np.ndarray | None = None  # unobserved cells the camera failed to see from close by
     _unseen: dict[tuple[int, int], int] = field(default_factory=dict)
@@ -272,6 +280,8 @@ class MissionServices:
         """Cells under the feet (within ``radius`` m, default the footprint) are known ground:
         the legs carry the robot there."""
         self._follow_map()
+        if self.odometry_suspect:
+            return
         state = self.rig.state()
         cells = footprint_cells(self.mapper.map.geometry, state.pose.xy, radius or self.footprint_radius)
         if not self.stood_on[cells[:, 0], cells[:, 1]].all():

@@ -95,7 +95,7 @@ class MapGrowth:
     def initial(self, centre_xy: tuple[float, float], half_size_m: float = INITIAL_HALF_SIZE_M) -> GridGeometry:
         """The first window: whole tiles covering ``centre_xy`` +- ``half_size_m`` (m), within
         ``limits`` and ``max_cells``."""
-        r, t = self.resolution, self.tile_cells
+        r = self.resolution
         c = np.floor((np.asarray(centre_xy, dtype=float) - np.asarray(self.origin)) / r).astype(np.int64)
         h = int(math.ceil(half_size_m / r))
         need = Box(int(c[0]) - h, int(c[0]) + h + 1, int(c[1]) - h, int(c[1]) + h + 1)

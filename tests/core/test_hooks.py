@@ -11,7 +11,7 @@ EXPECTED = {
     "terraprobe_force_sensors": {"sim", "replay", "faulty"},
     "terraprobe_behaviours": {"perceive", "probe", "follow-path", "plan-path"},
     "terraprobe_trees": {"default", "vision-only"},
-    "terraprobe_rigs": {"pybullet"},
+    "terraprobe_rigs": {"pybullet", "faulty"},
 }
 
 

@@ -1,0 +1,60 @@
+"""Camera faults on the paper's mission (real pybullet physics, the ``faulty`` rig): the base
+stands still within one tick of the frame-age bound, every stop is in the report with its
+cause, and the mission goes on and finishes when frames return."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from terraprobe.loader import load_mission
+from terraprobe.plugin_manager import load_registry
+from terraprobe.runner import MissionRunner
+
+pytestmark = [pytest.mark.sim, pytest.mark.slow]
+
+FAULTS = "[{kind: frame_missing, start_s: 10, duration_s: 3}, {kind: depth_nan, start_s: 30, duration_s: 3}]"
+
+
+@pytest.fixture(scope="module")
+def run():
+    registry = load_registry(autoload=False)
+    loaded = load_mission("plants-on-soft-soil", [f"plugins.rig={{use: faulty, with: {{wraps: {{use: pybullet}}, faults: {FAULTS}}}}}"], registry)
+    runner = MissionRunner(loaded, registry)
+    runner.setup()
+    commands = []  # (t, forward m/s, yaw rate rad/s) the base is stepped with, every tick
+    step = runner.rig.step
+
+    def recording_step(duration):
+        commands.append((runner.rig.time, *runner.rig.inner._cmd))
+        step(duration)
+
+    runner.rig.step = recording_step
+    while runner.outcome is None:
+        runner.tick()
+    report = runner.report()
+    runner.close()
+    return loaded.mission, report, np.array(commands)
+
+
+def test_the_mission_finishes_safely(run):
+    _, report, _ = run
+    assert report["outcome"] == "reached"
+    assert report["falls"] == [] and report["safety_violations"] == []
+
+
+def test_each_fault_stops_the_base_within_one_tick_of_the_bound(run):
+    mission, report, commands = run
+    stops = report["perception_stops"]
+    assert [s["t"] for s in stops] == [pytest.approx(10.8, abs=0.21), pytest.approx(30.8, abs=0.21)]
+    assert "has no valid depth" in stops[1]["cause"]
+    bound, tick = mission.limits.max_frame_age, 1.0 / mission.limits.rate
+    for stop, (start, end) in zip(stops, [(10.0, 13.0), (30.0, 33.0)]):
+        age = float(re.search(r"is (\d+\.\d) s old", stop["cause"]).group(1))
+        assert bound < age <= bound + tick + 1e-6  # stopped at the first tick past the bound
+        assert end <= stop["until"] <= end + 2 * tick  # and back once a frame is integrated again
+        during = commands[(commands[:, 0] >= stop["t"] - 1e-6) & (commands[:, 0] < stop["until"] - 1e-6)]
+        assert len(during) >= 10 and not np.any(during[:, 1:])  # every step of the stop: zero velocity
+    assert any(e.startswith("stopped: the newest frame in the maps") for _, e in report["events"])
