@@ -143,6 +143,7 @@ class EstimateCollapsibility(MissionBehaviour):
         }
         if not verdict.valid:
             record["reason"] = verdict.reason
+            record["check"] = verdict.check
             services.probes.append(record)
             self.bb.probe = record
             services.event(f"probe of region {rid} not believed: {verdict.reason}")

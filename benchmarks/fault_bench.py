@@ -147,7 +147,7 @@ def summarize(rows: Sequence[dict[str, Any]], out_dir: str | Path) -> dict[str, 
             cell["extra_path_m"].append(round(r["path_m"] - b, 2))
         for p in report.get("probes", []):
             if not p.get("valid", True):
-                cell["reasons"][p.get("reason", "").split(":")[0]] += 1
+                cell["reasons"][p.get("check") or "?"] += 1
     for faults in table.values():
         for cell in faults.values():
             for key in ("latency", "decision", "extra_path_m"):
@@ -160,7 +160,7 @@ def summarize(rows: Sequence[dict[str, Any]], out_dir: str | Path) -> dict[str, 
 
 def format_table(table: dict[str, Any]) -> str:
     """The matrix as a Markdown table (one row per fault and ground)."""
-    lines = ["| fault | ground | runs | falls | lethal entries | outcomes | not believed (first word) | detection s (median / max) | decision s (median / max) | extra path m (median / max) |",
+    lines = ["| fault | ground | runs | falls | lethal entries | outcomes | presses not believed, by check | detection s (median / max) | decision s (median / max) | extra path m (median / max) |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     def mm(v):
         return "-" if v is None else f"{v['median']:.1f} / {v['max']:.1f}"

@@ -9,7 +9,8 @@ verdict's ``reason``:
 1. **watchdog**: the newest sample is at most ``max_age_s`` old and none is stamped in the
    future (a stale or frozen stream);
 2. **rate**: the hold window holds at least ``min_fill`` of the samples the sensor's own rate
-   (the median interval of the press) promises (dropouts, a dying link);
+   (the 10th percentile of the press's sample intervals: dropouts only lengthen intervals)
+   promises (dropouts, a dying link);
 3. **validity**: at least ``min_fill`` of the window's samples are valid and finite (NaN, inf,
    saturation: flagged by the backend or non-finite here);
 4. **spikes**: samples farther than ``max(6 MAD, spike_floor_n)`` from the window's median are
@@ -69,6 +70,7 @@ class PressVerdict:
     force_n: float
     samples: int
     reason: str | None = None
+    check: str | None = None  # the check that failed: watchdog, rate, validity, spikes, drift, free-air, travel
 
 
 def _arrays(samples: Sequence[ForceSample]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -86,53 +88,53 @@ def check_press(hold: Sequence[ForceSample], air: Sequence[ForceSample], travel_
     skipped);
     ``now`` (s, mission clock); ``window_s``: the sliding window of Eq. 5 (s); ``f_hard`` (N)."""
 
-    def bad(reason: str, force: float = math.nan, n: int = 0) -> PressVerdict:
-        return PressVerdict(False, force, n, reason)
+    def bad(check: str, reason: str, force: float = math.nan, n: int = 0) -> PressVerdict:
+        return PressVerdict(False, force, n, reason, check)
 
     if not hold:
-        return bad("no force sample during the hold")
+        return bad("watchdog", "no force sample during the hold")
     stamps, forces, ok = _arrays(hold)
     finite = np.isfinite(stamps)
     newest = float(np.max(stamps[finite])) if finite.any() else math.nan
     if not math.isfinite(newest) or now - newest > checks.max_age_s:
-        return bad(f"stale: the newest sample is {now - newest:.2f} s old (at most {checks.max_age_s:g} s)")
+        return bad("watchdog", f"stale: the newest sample is {now - newest:.2f} s old (at most {checks.max_age_s:g} s)")
     if newest > now + 1e-6:
-        return bad(f"stamped {newest - now:.2f} s in the future")
+        return bad("watchdog", f"stamped {newest - now:.2f} s in the future")
     inside = finite & (stamps > newest - window_s + 1e-9)
     all_stamps = np.concatenate([_arrays(air)[0], stamps]) if air else stamps
     dts = np.diff(np.sort(all_stamps[np.isfinite(all_stamps)]))
     dts = dts[dts > 0]
-    if len(dts):
-        expected = window_s / float(np.median(dts))
+    if len(dts):  # the nominal period: a low percentile, since dropouts only lengthen intervals
+        expected = window_s / float(np.percentile(dts, 10))
         if inside.sum() < checks.min_fill * expected:
-            return bad(f"too few samples: {int(inside.sum())} in the {window_s:g} s window, the sensor's rate gives {expected:.0f}")
+            return bad("rate", f"too few samples: {int(inside.sum())} in the {window_s:g} s window, the sensor's rate gives {expected:.0f}")
     use = inside & ok
     if use.sum() < max(3, checks.min_fill * inside.sum()):
-        return bad(f"too few valid samples: {int(use.sum())} of {int(inside.sum())} in the window")
+        return bad("validity", f"too few valid samples: {int(use.sum())} of {int(inside.sum())} in the window")
     f, t = forces[use], stamps[use]
     med = float(np.median(f))
     mad = 1.4826 * float(np.median(np.abs(f - med)))
     keep = np.abs(f - med) <= max(6.0 * mad, checks.spike_floor_n)
     outliers = int((~keep).sum())
     if outliers > checks.max_outliers * len(f):
-        return bad(f"erratic: {outliers} of {len(f)} samples are spikes", float(np.mean(f)), len(f))
+        return bad("spikes", f"erratic: {outliers} of {len(f)} samples are spikes", float(np.mean(f)), len(f))
     f, t = f[keep], t[keep]
     force = float(np.mean(f))
     if len(f) >= 3 and np.ptp(t) > 0:
         slope = float(np.polyfit(t - t.mean(), f, 1)[0])
         if abs(slope) > checks.max_slope_n_per_s:
-            return bad(f"drifting: the held force changes at {slope:+.1f} N/s", force, len(f))
+            return bad("drift", f"drifting: the held force changes at {slope:+.1f} N/s", force, len(f))
     if air:
         a_stamps, a_forces, a_ok = _arrays(air)
         a = a_forces[a_ok]
         if len(a) >= checks.min_air_samples and float(np.median(a)) >= checks.max_air_n:
-            return bad(f"reads {float(np.median(a)):.1f} N with the tip in free air (at most {checks.max_air_n:g} N)", force, len(f))
+            return bad("free-air", f"reads {float(np.median(a)):.1f} N with the tip in free air (at most {checks.max_air_n:g} N)", force, len(f))
     if force > checks.max_fraction * f_hard:
-        return bad(f"implausible: {force:.1f} N is more than the press can push (about {1.1 * f_hard:.0f} N)", force, len(f))
+        return bad("travel", f"implausible: {force:.1f} N is more than the press can push (about {1.1 * f_hard:.0f} N)", force, len(f))
     if travel_m is not None and not math.isnan(travel_m):
         low = checks.blocked_min_fraction * f_hard
         if travel_m < checks.blocked_travel_m and force < low:
-            return bad(f"implausible: the ground stopped the tip {100 * travel_m:.1f} cm past contact, yet it reads {force:.1f} N", force, len(f))
+            return bad("travel", f"implausible: the ground stopped the tip {100 * travel_m:.1f} cm past contact, yet it reads {force:.1f} N", force, len(f))
         if math.isinf(travel_m) and force >= low:
-            return bad(f"implausible: the tip found no ground, yet it reads {force:.1f} N", force, len(f))
+            return bad("travel", f"implausible: the tip found no ground, yet it reads {force:.1f} N", force, len(f))
     return PressVerdict(True, force, len(f))

@@ -28,7 +28,7 @@ def test_stuck_sensor_over_collapsible_ground_is_not_believed(tmp_path):
     for cell in (stuck, clean):
         assert cell["runs"] == 1 and cell["falls"] == 0 and cell["lethal_entries"] == 0
         assert cell["outcomes"] == {"reached": 1}  # round the puddle, measured or avoided
-    assert stuck["reasons"] == {"reads 120.0 N with the tip in free air (at most 15 N)": 3}  # three presses
+    assert stuck["reasons"] == {"free-air": 3}  # three presses, each failing the free-air check
     assert stuck["latency"]["median"] > 0 and stuck["decision"]["median"] >= stuck["latency"]["median"]
     assert clean["latency"] is None and clean["reasons"] == {}
     report = json.loads((tmp_path / "runs" / "collapsible-stuck-high-0" / "report.json").read_text())

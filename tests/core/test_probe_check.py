@@ -32,7 +32,7 @@ def judge(hold, air, travel=0.0, now=NOW):
 def test_a_clean_hard_press_is_believed():
     hold, air = press(110.0)
     v = judge(hold, air, travel=0.0)
-    assert v.valid and v.reason is None
+    assert v.valid and v.reason is None and v.check is None
     assert v.samples == 50  # 0.5 s at 100 Hz
     assert v.force_n == pytest.approx(110.0, abs=0.5)
 
@@ -53,7 +53,12 @@ def test_stale_samples():
 def test_dropouts_leave_too_few_samples():
     hold, air = press(110.0)
     v = judge(hold[::3], air)  # two of three samples lost: ~17 in the window where 50 are due
-    assert not v.valid and v.reason.startswith("too few samples: 17 in the 0.5 s window, the sensor's rate gives 50")
+    assert not v.valid and v.check == "rate"
+    assert v.reason.startswith("too few samples: 17 in the 0.5 s window, the sensor's rate gives 50")
+    rng = np.random.default_rng(1)
+    kept = [s for s in hold if rng.random() < 0.3] + [s for s in air if rng.random() < 0.3]  # 70 % lost at random
+    v = judge([s for s in kept if s in hold], [s for s in kept if s in air])
+    assert not v.valid and v.check == "rate"  # the surviving neighbours still show the 100 Hz period
 
 
 def test_nan_and_invalid_samples():
@@ -85,7 +90,7 @@ def test_drift():
 def test_stuck_sensor_reads_in_free_air():
     hold, air = press(120.0, air_n=120.0, noise=0.0)  # the sensor stuck at 120 N over a collapsible bush
     v = judge(hold, air, travel=0.025)
-    assert not v.valid and v.reason == "reads 120.0 N with the tip in free air (at most 15 N)"
+    assert not v.valid and v.reason == "reads 120.0 N with the tip in free air (at most 15 N)" and v.check == "free-air"
 
 
 def test_the_arms_account_contradicts_the_reading():
