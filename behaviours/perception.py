@@ -53,11 +53,15 @@ class Perceive(MissionBehaviour):
                 self.feedback_message = problem
                 return Status.SUCCESS
             seg = services.call(f"segmenter {services.mission.plugins.segmenter.use!r}", services.segmenter.segment, frame)
-            if not isinstance(seg, Segmentation) or seg.labels.shape != frame.depth.shape:
-                raise PluginCallError(
-                    f"segmenter {services.mission.plugins.segmenter.use!r} returned "
-                    f"{type(seg).__name__} (expected a Segmentation of shape {frame.depth.shape})"
-                )
+            label = f"segmenter {services.mission.plugins.segmenter.use!r}"
+            if not isinstance(seg, Segmentation) or np.shape(seg.labels) != frame.depth.shape:
+                raise PluginCallError(f"{label} returned {type(seg).__name__} (expected a Segmentation of shape {frame.depth.shape})")
+            labels = np.asarray(seg.labels)
+            if not np.issubdtype(labels.dtype, np.integer):
+                raise PluginCallError(f"{label} returned labels of type {labels.dtype} (expected integer class indices)")
+            top = int(labels.max()) if labels.size else 0
+            if top >= len(seg.classes) or (labels.size and int(labels.min()) < 0):
+                raise PluginCallError(f"{label} returned class index {top}, out of range for its {len(seg.classes)} classes")
         except PluginCallError as exc:
             return self.plugin_failed(exc)
         services.timed(services.mapper.integrate, frame, seg)

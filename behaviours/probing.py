@@ -71,6 +71,8 @@ class Probe(MissionBehaviour):
         label = f"force sensor {services.mission.plugins.force_sensor.use!r}"
         try:
             new = services.call(label, services.force_sensor.poll, services.now())
+            if not isinstance(new, (list, tuple)) or not all(isinstance(s, ForceSample) for s in new):
+                raise PluginCallError(f"{label} poll returned {type(new).__name__} (expected a list of ForceSample)")
         except PluginCallError as exc:
             return self.plugin_failed(exc)
         self._samples.extend(new)

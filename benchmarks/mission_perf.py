@@ -52,13 +52,14 @@ def tick_overheads_ms(ticks: int = 60, repeats: int = 2) -> tuple[float, float]:
             if runner.outcome is not None:
                 break
             live.append(_own_time(runner))
+            own = [node.update for node in perceive]  # the runner's checked update
             for node in perceive:
                 node.update = lambda: py_trees.common.Status.SUCCESS
             try:
                 steady.extend(_own_time(runner) for _ in range(repeats))
             finally:
-                for node in perceive:
-                    del node.update  # back to the class's own update
+                for node, update in zip(perceive, own):
+                    node.update = update  # back to perceive's own update
             runner.rig.step(1.0 / runner.mission.limits.rate)
     finally:
         runner.close()

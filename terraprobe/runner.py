@@ -28,7 +28,7 @@ from terraprobe.mapping import mapper_for
 from terraprobe.plugin_manager import Registry
 from terraprobe.plugins_api import PluginContext
 from terraprobe.report import Outcome, Report, write_report
-from terraprobe.rig import ArmPhase
+from terraprobe.rig import ArmPhase, Rig
 from terraprobe.errors import PluginError
 from terraprobe.services import MissionServices
 from terraprobe.trees import build_tree
@@ -60,6 +60,21 @@ class TickInfo:
     status: str
     goal_distance: float
     probes: int
+
+
+def _checked_update(behaviour: py_trees.behaviour.Behaviour) -> Callable[[], py_trees.common.Status]:
+    """``behaviour.update`` that raises TypeError on anything but a py_trees Status (py_trees
+    itself logs and reads it as INVALID: a broken behaviour would pass unnoticed)."""
+    original = behaviour.update
+
+    def update() -> py_trees.common.Status:
+        self = behaviour  # the runner names the culprit from this frame's `self`
+        status = original()
+        if not isinstance(status, py_trees.common.Status):
+            raise TypeError(f"{self.name}: update() returned {status!r}, not a py_trees Status")
+        return status
+
+    return update
 
 
 class MissionRunner:
@@ -135,6 +150,9 @@ class MissionRunner:
         )
         context.services = self.services
         root = build_tree(mission.tree, self.registry, context)
+        for node in root.iterate():
+            if not isinstance(node, (py_trees.composites.Composite, py_trees.decorators.Decorator)):
+                node.update = _checked_update(node)
         self.tree = py_trees.trees.BehaviourTree(root)
         # py_trees bounds setup with a signal, which only the main thread may set: a mission run
         # in a worker thread (a Dask worker's) sets its behaviours up without that bound
@@ -207,13 +225,19 @@ class MissionRunner:
         period = 1.0 / mission.limits.rate
         if self.recorder is not None:
             self.recorder.set_time(self.rig.time, self.ticks)
-        self.tree.tick()
+        try:
+            self.tree.tick()
+        except Exception as exc:  # a behaviour (or the rig under it) raised: name it, stop safely
+            self._abort_for(exc, "tick")
         self.ticks += 1
         root = self.tree.root
         if self.services.abort_reason is None and root.status != py_trees.common.Status.SUCCESS:
-            self._check_perception()
-            self.rig.step(period)
-            self._after_step()
+            try:
+                self._check_perception()
+                self.rig.step(period)
+                self._after_step()
+            except Exception as exc:
+                self._abort_for(exc, "step")
         self._decide(root.status)
         tip = self.tree.tip()
         info = TickInfo(
@@ -229,6 +253,22 @@ class MissionRunner:
         if self.progress is not None:
             self.progress(info)
         return info
+
+    def _abort_for(self, exc: Exception, call: str) -> None:
+        """End the mission ``aborted`` for an exception no plugin call caught, naming the
+        innermost behaviour or rig whose code raised it (``call``: what the runner was doing)."""
+        culprit = f"the tree's {call}"
+        tb = exc.__traceback__
+        while tb is not None:
+            owner = tb.tb_frame.f_locals.get("self")
+            if isinstance(owner, Rig):
+                culprit = f"rig {self.mission.plugins.rig.use!r} ({tb.tb_frame.f_code.co_name})"
+            elif isinstance(owner, py_trees.behaviour.Behaviour) and not isinstance(
+                    owner, (py_trees.composites.Composite, py_trees.decorators.Decorator)):
+                culprit = f"behaviour {owner.name!r} ({tb.tb_frame.f_code.co_name})"
+            tb = tb.tb_next
+        traceback.print_exception(exc, file=sys.stderr)
+        self.services.abort(f"{culprit} raised {type(exc).__name__}: {exc}")
 
     def _check_perception(self) -> None:
         """The safety monitor's perception bound, checked every tick before the rig steps: the
@@ -285,10 +325,17 @@ class MissionRunner:
             self.services.mark_stood_on()
 
     def _goal_distance(self) -> float:
-        return float(np.linalg.norm(self.rig.state().pose.xy - np.asarray(self.mission.goal.position)))
+        try:
+            return float(np.linalg.norm(self.rig.state().pose.xy - np.asarray(self.mission.goal.position)))
+        except Exception:  # a failing rig: the mission is ending aborted
+            return math.nan
 
     def _decide(self, status: py_trees.common.Status) -> None:
-        fall = self.rig.fall()
+        try:
+            fall = self.rig.fall()
+        except Exception as exc:
+            self._abort_for(exc, "fall check")
+            fall = None
         if fall is not None:
             self.falls.append({"t": round(fall.stamp, 2), "reason": fall.reason, "at": [round(v, 2) for v in fall.position]})
             return self.end(Outcome.FELL, fall.reason)

@@ -172,7 +172,10 @@ class MissionServices:
         if self.abort_reason is None:
             self.abort_reason = reason
             self.event(f"abort: {reason}")
-        self.rig.stop()
+        try:
+            self.rig.stop()
+        except Exception as exc:  # the rig may be what failed; the runner stops it again at the end
+            self.event(f"rig stop failed: {type(exc).__name__}: {exc}")
 
     # --- plugin calls ----------------------------------------------------------------------
     def call(self, label: str, fn: Callable[..., Any], *args: Any) -> Any:

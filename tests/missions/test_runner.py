@@ -225,7 +225,8 @@ def test_tick_overhead_benchmark_measures_both_figures_and_restores_perceive(mon
     (runner,) = made
     assert runner.ticks == 0  # the harness ticks the tree itself, never the runner's loop
     perceive = next(n for n in runner.tree.root.iterate() if n.name == "perceive")
-    assert "update" not in vars(perceive)  # the class's own update again
+    assert perceive.update.__qualname__.startswith("_checked_update")  # the runner's checked update again
+    assert perceive.update() in tuple(py_trees.common.Status)  # ... calling perceive's own
     assert len(runner.services.probes) == 0 and runner.services.version > 0
 
 
