@@ -229,5 +229,15 @@ def build_tree(node: Any, registry: "Registry", context: "PluginContext", _stack
 
 
 def _build_named(name: str, registry: "Registry", context: "PluginContext", stack: tuple[str, ...]) -> py_trees.behaviour.Behaviour:
-    spec = registry.get("tree", name).factory({}, context)
+    from terraprobe.errors import PluginError
+
+    component = registry.get("tree", name)
+    label = f"{component.plugin}:tree {name!r}"
+    try:  # validated at load time without a context; built here with one: guard both ways
+        spec = component.factory({}, context)
+    except Exception as exc:
+        raise PluginError(label, "its factory", f"{type(exc).__name__}: {exc}") from exc
+    problems = validate_tree(spec, registry, Locator(f"<tree {name!r} from {component.plugin}>"), (), stack + (name,))
+    if problems:
+        raise PluginError(label, "its factory", f"returned an invalid tree: {problems[0]}")
     return build_tree(spec, registry, context, stack + (name,), False)

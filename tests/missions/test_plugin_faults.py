@@ -173,3 +173,27 @@ def test_a_rig_that_raises_is_named(tmp_path):
     assert report["outcome"] == "aborted", report["reason"]
     assert "rig 'broken' (state) raised ConnectionError: odometry link lost" in report["reason"]
     assert (tmp_path / "report.json").is_file() and (tmp_path / "map.png").is_file()
+
+
+@pytest.mark.parametrize("fault", ["raises", "wrong-type"])
+def test_a_tree_factory_that_fails_when_built_is_named(fault, tmp_path):
+    from terraprobe.errors import PluginError
+
+    def factory(params, context):  # fine when validated (no context), broken when built
+        if context is None:
+            from terraprobe.behaviours.trees import default_tree
+
+            return default_tree(params, None)
+        if fault == "raises":
+            raise RuntimeError("injected failure")
+        return 42
+
+    registry = load_registry(autoload=False)
+    registry.components["tree"]["bad"] = Component("tree", "bad", factory, "bad-plugin", "bad-dist")
+    loaded = load_mission("plants-on-soft-soil", ["tree=bad"], registry)
+    runner = MissionRunner(loaded, registry, out_dir=tmp_path)
+    with pytest.raises(PluginError, match="bad-plugin:tree 'bad'"):
+        runner.setup()  # the CLI turns a PluginError into outcome aborted, the plugin named
+    runner.outcome, runner.reason = "aborted", "tree factory failed"
+    runner.finish()
+    assert (tmp_path / "report.json").is_file() and (tmp_path / "map.png").is_file()
