@@ -13,6 +13,15 @@ from terraprobe.navigation import points_ahead, pursuit_command, wrap_angle
 from terraprobe.services import PluginCallError
 
 
+def step_poses(pose, forward: float, yaw_rate: float, dt: float) -> np.ndarray:
+    """(2, 2) positions (m) the base passes commanding ``forward`` (m/s) and ``yaw_rate``
+    (rad/s) for ``dt`` s from ``pose``: half-way and at the end (midpoint heading)."""
+    fracs = np.array([0.5, 1.0])
+    heading = pose.yaw + yaw_rate * dt * fracs / 2.0
+    travel = forward * dt * fracs
+    return np.column_stack([pose.x + travel * np.cos(heading), pose.y + travel * np.sin(heading)])
+
+
 class FollowParams(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
     lookahead: float = Field(0.5, gt=0, le=5)  # m, pure-pursuit lookahead
@@ -49,6 +58,9 @@ class PathDriver:
         if forward > 0:
             ahead = points_ahead(points, state.pose.xy, params.check_distance,
                                  services.mapper.map.geometry.resolution * 2)
+            # the step itself, not only the path: where this command takes the base in one tick
+            # (half and whole), tested first; a robot beside its path steps off the checked line
+            ahead = np.vstack([step_poses(state.pose, forward, yaw_rate, 1.0 / services.mission.limits.rate), ahead])
             found = services.path_problem(ahead)
             if found is not None:
                 k, problem = found
