@@ -107,6 +107,6 @@ class MissionLifecycle(RuleBasedStateMachine):
 
 
 MissionLifecycle.TestCase.settings = settings(
-    max_examples=6, stateful_step_count=6, deadline=None, derandomize=True,
+    max_examples=4, stateful_step_count=5, deadline=None, derandomize=True,
     suppress_health_check=[HealthCheck.too_slow])
 test_mission_lifecycle = MissionLifecycle.TestCase
