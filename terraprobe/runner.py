@@ -22,15 +22,17 @@ from typing import Any
 import numpy as np
 import py_trees
 
+from terraprobe.calls import CallThread, culprit
 from terraprobe.components import create
 from terraprobe.loader import LoadedMission
 from terraprobe.mapping import mapper_for
+from terraprobe.odometry import MapFrameRig
 from terraprobe.plugin_manager import Registry
 from terraprobe.plugins_api import PluginContext
 from terraprobe.report import Outcome, Report, write_report
-from terraprobe.rig import ArmPhase, Rig
+from terraprobe.rig import ArmPhase
 from terraprobe.errors import PluginError
-from terraprobe.services import MissionServices
+from terraprobe.services import PLUGIN_CALL_TIMEOUT_S, MissionServices
 from terraprobe.trees import build_tree
 
 #: Consecutive ticks without a path, robot standing, before the mission ends ``no_path``.
@@ -46,6 +48,9 @@ FINAL_MAP_MAX_CELLS = 1_000_000
 NO_MAP_MAX_SIDE_CELLS = 1000
 #: Numbers the runners of this process: each takes its own blackboard namespace from it.
 _RUNNER_IDS = itertools.count(1)
+#: A tick (the tree's and the rig's step) that takes longer than this is hung (s, wall clock);
+#: longer than a plugin call's budget, so a plugin hanging inside a tick is named first.
+TICK_TIMEOUT_S = 2 * PLUGIN_CALL_TIMEOUT_S
 #: s the behaviours' one-off setup checks may take together (main thread only, see setup()).
 SETUP_TIMEOUT_S = 15.0
 
@@ -108,6 +113,7 @@ class MissionRunner:
         self.perception_stops: list[dict] = []  # {"t": s, "until": s or None, "cause": why}
         self._odometry_jump_at: float | None = None
         self._odometry_jump = ""
+        self._last_move = (0.0, 0.0)  # the base's move in the last tick, map frame (m)
         self.falls: list[dict] = []
         self.services: MissionServices | None = None
         self.tree: py_trees.trees.BehaviourTree | None = None
@@ -120,6 +126,10 @@ class MissionRunner:
         #: This mission's blackboard namespace: its own, so missions share a process safely.
         self.namespace = f"/mission/{next(_RUNNER_IDS)}"
         self._final_blackboard: dict[str, Any] | None = None
+        #: Wall-clock budget of one tick (s); see TICK_TIMEOUT_S.
+        self.tick_timeout_s = TICK_TIMEOUT_S
+        self._ticker = CallThread("terraprobe-tick")
+        self._generation = 0  # moves on when a hung tick is abandoned
 
     # ------------------------------------------------------------------ setup
     def setup(self) -> None:
@@ -132,7 +142,7 @@ class MissionRunner:
         context = PluginContext(mission=mission, seed=mission.seed, rng=rng, base_dir=mission_dir(self.loaded.source),
                                 blackboard=self.namespace, registry=self.registry)
         ref = mission.plugins.rig
-        self.rig = create(self.registry, "rig", ref.use, ref.with_, context)
+        self.rig = MapFrameRig(create(self.registry, "rig", ref.use, ref.with_, context))
         context.rig = self.rig
         context.clock = lambda: self.rig.time
         self.mapper = mapper_for(mission)
@@ -226,18 +236,10 @@ class MissionRunner:
         if self.recorder is not None:
             self.recorder.set_time(self.rig.time, self.ticks)
         try:
-            self.tree.tick()
-        except Exception as exc:  # a behaviour (or the rig under it) raised: name it, stop safely
-            self._abort_for(exc, "tick")
-        self.ticks += 1
+            self._ticker.run(self._advance, (period, self._generation), self.tick_timeout_s)
+        except TimeoutError as exc:
+            self._hung(exc)
         root = self.tree.root
-        if self.services.abort_reason is None and root.status != py_trees.common.Status.SUCCESS:
-            try:
-                self._check_perception()
-                self.rig.step(period)
-                self._after_step()
-            except Exception as exc:
-                self._abort_for(exc, "step")
         self._decide(root.status)
         tip = self.tree.tip()
         info = TickInfo(
@@ -254,21 +256,42 @@ class MissionRunner:
             self.progress(info)
         return info
 
+    def _advance(self, period: float, generation: int) -> None:
+        """The tick's work, on the tick thread: tick the tree, then (unless it has ended or the
+        mission is aborting) check perception and step the rig one period. A tick abandoned as
+        hung does no further stage when it wakes (``generation`` has moved on)."""
+        try:
+            self.tree.tick()
+        except Exception as exc:  # a behaviour (or the rig under it) raised: name it, stop safely
+            if generation == self._generation:
+                self._abort_for(exc, "tick")
+        if generation != self._generation:
+            return
+        self.ticks += 1
+        if self.services.abort_reason is None and self.tree.root.status != py_trees.common.Status.SUCCESS:
+            try:
+                self._check_perception()
+                self.rig.step(period)
+                if generation == self._generation:
+                    self._after_step()
+            except Exception as exc:
+                if generation == self._generation:
+                    self._abort_for(exc, "step")
+
+    def _hung(self, exc: TimeoutError) -> None:
+        """The tick gave no answer within ``tick_timeout_s``: name the behaviour or rig it is
+        stuck in (from the abandoned thread's stack), stop the robot, end ``aborted``."""
+        self._generation += 1
+        self.ticks += 1
+        where = culprit(self._ticker.stack(), self.mission.plugins.rig.use) or "the tick"
+        self.services.abort(f"{where} hung: {exc}")
+
     def _abort_for(self, exc: Exception, call: str) -> None:
         """End the mission ``aborted`` for an exception no plugin call caught, naming the
         innermost behaviour or rig whose code raised it (``call``: what the runner was doing)."""
-        culprit = f"the tree's {call}"
-        tb = exc.__traceback__
-        while tb is not None:
-            owner = tb.tb_frame.f_locals.get("self")
-            if isinstance(owner, Rig):
-                culprit = f"rig {self.mission.plugins.rig.use!r} ({tb.tb_frame.f_code.co_name})"
-            elif isinstance(owner, py_trees.behaviour.Behaviour) and not isinstance(
-                    owner, (py_trees.composites.Composite, py_trees.decorators.Decorator)):
-                culprit = f"behaviour {owner.name!r} ({tb.tb_frame.f_code.co_name})"
-            tb = tb.tb_next
+        where = culprit(exc.__traceback__, self.mission.plugins.rig.use) or f"the tree's {call}"
         traceback.print_exception(exc, file=sys.stderr)
-        self.services.abort(f"{culprit} raised {type(exc).__name__}: {exc}")
+        self.services.abort(f"{where} raised {type(exc).__name__}: {exc}")
 
     def _check_perception(self) -> None:
         """The safety monitor's perception bound, checked every tick before the rig steps: the
@@ -305,10 +328,19 @@ class MissionRunner:
         limit = ODOMETRY_JUMP_FACTOR * self.mission.robot.speed / self.mission.limits.rate + ODOMETRY_JUMP_SLACK_M
         jumped = jump > limit
         if jumped:  # not a step: no distance walked, no ground stood on, no footprint test
+            # where the robot would be had odometry not jumped: on at its last tick's velocity
+            vx, vy = self._last_move
+            dx, dy = self.rig.absorb((px + vx, py + vy), self.rig.time)
             self._odometry_jump_at = self.rig.time
-            self._odometry_jump = f"odometry jumped {jump:.2f} m in one tick (at most {limit:.2f} m at {self.mission.robot.speed:g} m/s)"
-        else:
-            self.distance += jump
+            self._odometry_jump = (f"odometry jumped {jump:.2f} m in one tick (at most {limit:.2f} m at "
+                                   f"{self.mission.robot.speed:g} m/s)")
+            self.services.event(f"{self._odometry_jump}: the map frame absorbs it (map <- odom moved by "
+                                f"{dx:+.2f} m, {dy:+.2f} m)")
+            state = self.rig.state()
+            x, y = float(state.pose.x), float(state.pose.y)
+            jump = math.hypot(x - px, y - py)
+        self.distance += jump
+        self._last_move = (x - px, y - py)
         self.trajectory.append((x, y))
         truth = self.rig.ground_truth(x, y)
         if truth is not None and truth.patch is not None and truth.patch not in self.regions_entered:
@@ -357,11 +389,14 @@ class MissionRunner:
         self.outcome = Outcome(outcome)
         self.reason = reason
         if self.rig is not None:
-            try:
-                self.rig.stop()
-                self.rig.arm_retract()
-            except Exception:
-                pass
+            for label, call in (("rig stop", self.rig.stop), ("arm retract", self.rig.arm_retract)):
+                try:  # bounded through the plugin-call thread: the rig may be what hung
+                    if self.services is not None:
+                        self.services.call(label, call)
+                    else:
+                        call()
+                except Exception as exc:
+                    self.warnings.append(f"ending the mission: {exc}")
         if self.tree is not None and self.tree.root.status == py_trees.common.Status.RUNNING:
             # stop every behaviour still running; py_trees skips those already INVALID, so each
             # running behaviour is terminated exactly once (and the probe retracts its arm)

@@ -8,8 +8,6 @@ returns NaN or hangs is named and turned into an ``aborted`` mission.
 from __future__ import annotations
 
 import math
-import queue
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,6 +16,7 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
+from terraprobe.calls import CallThread
 from terraprobe.errors import PlanningError
 from terraprobe.navigation import disk_offsets, footprint_cells
 from terraprobe.rig import Rig
@@ -50,38 +49,6 @@ PLUGIN_CALL_TIMEOUT_S = 30.0
 
 class PluginCallError(Exception):
     """A plugin call raised, hung or returned an unusable value; the message names it."""
-
-
-class _Worker:
-    """One daemon thread that runs plugin calls so a hung call can be abandoned."""
-
-    def __init__(self) -> None:
-        self._jobs: queue.Queue = queue.Queue()
-        self._thread: threading.Thread | None = None
-
-    def _loop(self) -> None:
-        while True:
-            fn, args, box, done = self._jobs.get()
-            try:
-                box["value"] = fn(*args)
-            except BaseException as exc:  # handed back to the caller
-                box["error"] = exc
-            done.set()
-
-    def run(self, fn: Callable[..., Any], args: tuple, timeout: float) -> Any:
-        if self._thread is None or not self._thread.is_alive():
-            self._thread = threading.Thread(target=self._loop, name="terraprobe-plugin-call", daemon=True)
-            self._thread.start()
-        box: dict[str, Any] = {}
-        done = threading.Event()
-        self._jobs.put((fn, args, box, done))
-        if not done.wait(timeout):
-            self._thread = None  # abandon the hung thread; a new one serves later calls
-            self._jobs = queue.Queue()
-            raise TimeoutError(f"no answer within {timeout:.0f} s")
-        if "error" in box:
-            raise box["error"]
-        return box.get("value")
 
 
 @dataclass
@@ -133,7 +100,7 @@ class MissionServices:
     _costmap: Costmap | None = None
     _safety: tuple[np.ndarray, int] | None = None  # padded safety layer, rim (cells)
     _geometry: GridGeometry | None = None  # the map geometry stood_on and blind cover
-    _worker: _Worker = field(default_factory=_Worker)
+    _worker: CallThread = field(default_factory=lambda: CallThread("terraprobe-plugin-call"))
 
     def __post_init__(self) -> None:
         self._geometry = self.mapper.map.geometry
@@ -172,10 +139,10 @@ class MissionServices:
         if self.abort_reason is None:
             self.abort_reason = reason
             self.event(f"abort: {reason}")
-        try:
-            self.rig.stop()
-        except Exception as exc:  # the rig may be what failed; the runner stops it again at the end
-            self.event(f"rig stop failed: {type(exc).__name__}: {exc}")
+        try:  # bounded: the rig may be what hung; the runner stops it again at the end
+            self.call("rig stop", self.rig.stop)
+        except PluginCallError as exc:
+            self.event(f"{exc}")
 
     # --- plugin calls ----------------------------------------------------------------------
     def call(self, label: str, fn: Callable[..., Any], *args: Any) -> Any:

@@ -131,6 +131,9 @@ def _behaviour(fault):
                 return py_trees.common.Status.SUCCESS
             if fault == "raises":
                 raise RuntimeError("injected failure")
+            if fault == "hangs":
+                time.sleep(HANG_S)
+                return py_trees.common.Status.SUCCESS
             return "fine, thanks"  # not a py_trees Status
     return B
 
@@ -138,7 +141,11 @@ def _behaviour(fault):
 import py_trees  # noqa: E402
 
 
-@pytest.mark.parametrize("fault", ["raises", "wrong-type"])
+#: The whole tick's budget in the hang tests (s): several times a slow tick's wall time here.
+TICK_BUDGET_S = 1.5
+
+
+@pytest.mark.parametrize("fault", ["raises", "wrong-type", "hangs"])
 def test_a_failing_behaviour_is_named(fault, tmp_path):
     registry = load_registry(autoload=False)
     registry.components["behaviour"]["bad"] = Component("behaviour", "bad", _behaviour(fault), "bad-plugin", "bad-dist")
@@ -146,12 +153,27 @@ def test_a_failing_behaviour_is_named(fault, tmp_path):
     loaded = load_mission("plants-on-soft-soil", [f"tree={tree}", "limits.sim_time=20"], registry)
     runner = MissionRunner(loaded, registry, out_dir=tmp_path)
     runner.setup()
+    runner.tick_timeout_s = TICK_BUDGET_S
+    commands = _record_commands(runner)
     runner.run()
     report = runner.finish()
     assert report["outcome"] == "aborted", report["reason"]
     assert "behaviour 'bad' (update)" in report["reason"]
+    if fault == "hangs":
+        assert f"hung: no answer within {TICK_BUDGET_S:g} s" in report["reason"]
     assert 2.0 <= report["sim_time_s"] <= 2.5 and report["falls"] == []
+    assert commands[-1] == ("stop",)  # the last thing the base was told
     assert (tmp_path / "map.png").is_file()
+
+
+def _record_commands(runner) -> list[tuple]:
+    """Every velocity command and stop the runner's rig is given, in order."""
+    commands: list[tuple] = []
+    rig = runner.rig
+    set_velocity, stop = rig.set_velocity, rig.stop
+    rig.set_velocity = lambda forward, yaw_rate: (commands.append(("go", forward, yaw_rate)), set_velocity(forward, yaw_rate))[1]
+    rig.stop = lambda: (commands.append(("stop",)), stop())[1]
+    return commands
 
 
 def test_a_rig_that_raises_is_named(tmp_path):
@@ -172,6 +194,33 @@ def test_a_rig_that_raises_is_named(tmp_path):
     report = runner.finish()
     assert report["outcome"] == "aborted", report["reason"]
     assert "rig 'broken' (state) raised ConnectionError: odometry link lost" in report["reason"]
+    assert (tmp_path / "report.json").is_file() and (tmp_path / "map.png").is_file()
+
+
+def test_a_rig_that_hangs_is_named_and_stopped(tmp_path):
+    from terraprobe.plugins.rigs.faulty import FaultyRig
+
+    class StuckRig(FaultyRig):
+        blocked = False
+
+        def step(self, duration):
+            if not self.blocked and self.inner.time >= 3.0:  # one step blocks, as a driver on a dead link
+                self.blocked = True
+                time.sleep(HANG_S)
+            super().step(duration)
+
+    registry = load_registry(autoload=False)
+    registry.components["rig"]["stuck"] = Component("rig", "stuck", StuckRig, "stuck-plugin", "stuck-dist")
+    loaded = load_mission("plants-on-soft-soil", ["plugins.rig={use: stuck, with: {faults: []}}", "limits.sim_time=20"], registry)
+    runner = MissionRunner(loaded, registry, out_dir=tmp_path)
+    runner.setup()
+    runner.tick_timeout_s = TICK_BUDGET_S
+    commands = _record_commands(runner)
+    runner.run()
+    report = runner.finish()
+    assert report["outcome"] == "aborted", report["reason"]
+    assert report["reason"] == f"rig 'stuck' (step) hung: no answer within {TICK_BUDGET_S:g} s"
+    assert report["sim_time_s"] == pytest.approx(3.0, abs=0.01) and commands[-1] == ("stop",)
     assert (tmp_path / "report.json").is_file() and (tmp_path / "map.png").is_file()
 
 

@@ -4,6 +4,7 @@ ticked in turn, give the same reports as when each runs alone in a process of it
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -16,6 +17,8 @@ pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
 #: Fields that hold wall-clock time: the rest of a report is the mission's own.
 WALL = ("wall_time_s",)
+#: Each run is cut at this mission time (s): long enough to map, probe and walk.
+SIM_TIME_S = 30
 
 
 def _same(report: dict) -> dict:
@@ -25,7 +28,12 @@ def _same(report: dict) -> dict:
 @pytest.fixture(scope="module")
 def two(tmp_path_factory):
     root = tmp_path_factory.mktemp("two")
-    return [str(p) for p in scenarios.write(scenarios.generate(2, 5, "paper", sizes=(6.0, 7.0)), root)]
+    paths = scenarios.write(scenarios.generate(2, 5, "paper", sizes=(6.0, 7.0)), root)
+    for path in paths:  # a batch runs the file as it is: the cut goes into the file
+        text = path.read_text()
+        assert text.count("limits: {sim_time:") == 1
+        path.write_text(re.sub(r"limits: \{sim_time: [0-9.]+\}", f"limits: {{sim_time: {SIM_TIME_S}}}", text))
+    return [str(p) for p in paths]
 
 
 def _runner(path: str) -> MissionRunner:
