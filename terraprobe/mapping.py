@@ -31,7 +31,8 @@ def mapper_config(mission: Mission) -> MapperConfig:
     return MapperConfig(
         semantic_traversability=MappingProxyType(dict(t.semantic_traversability)),
         questionable=tuple(mission.probing.questionable),
-        geometry=GeometryWeights(g.w_roughness, g.w_slope, g.critical_roughness, g.critical_slope, g.window),
+        geometry=GeometryWeights(g.w_roughness, g.w_slope, g.critical_roughness, g.critical_slope, g.window,
+                                 g.critical_step),
         lethal_below=t.lethal_below,
         local_size=t.local_size,
     )

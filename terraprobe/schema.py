@@ -204,6 +204,8 @@ class Geometry(Strict):
     critical_roughness: Annotated[float, Field(gt=0, le=2, allow_inf_nan=False)] = 0.1  # m
     critical_slope: Annotated[float, Field(gt=0, le=1.5708, allow_inf_nan=False)] = 0.5  # rad
     window: Annotated[float, Field(gt=0, le=2, allow_inf_nan=False)] = 0.25  # m, side of the fit window
+    #: The highest step (m) the legs take: above it a cell is untraversable (null: no step gate).
+    critical_step: Annotated[float, Field(gt=0, le=2, allow_inf_nan=False)] | None = 0.045
 
 
 class Terrain(Strict):

@@ -7,6 +7,7 @@ returns NaN or hangs is named and turned into an ``aborted`` mission.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -32,12 +33,18 @@ FOOTPRINT_RADIUS = 0.3
 #: few centimetres by which the gait strays from the path never put a foot on them.
 PLANNING_MARGIN = 0.1
 
+#: How far (m) the base may land from where one tick's command should take it (the trot's sway
+#: and tracking error): the step about to be taken is tested with the footprint widened by it.
+STEP_MARGIN = 0.05
+
 #: Ground known at the start beyond the footprint (m): the robot starts where it was placed, and
 #: the camera, looking ahead, cannot see the first half metre in front of its feet.
 START_CLEARANCE = 0.5
 
 #: Ticks the robot may wait in front of ground its camera does not see before it plans around it.
 UNSEEN_PATIENCE_TICKS = 10
+#: Blocked footprints this close together (m) are one place the robot waits at.
+UNSEEN_SAME_PLACE_M = 0.15
 
 #: Bit flags of :meth:`MissionServices.safety_layer`: what a footprint cell may not be.
 UNSEEN, LETHAL, AVOIDED, UNPROBED = 1, 2, 4, 8
@@ -88,7 +95,8 @@ class MissionServices:
     odometry_suspect: bool = False
     stood_on: np.ndarray | None = None  # cells the legs have carried the robot on
     blind: np.ndarray | None = None  # unobserved cells the camera failed to see from close by
-    _unseen: dict[tuple[int, int], int] = field(default_factory=dict)
+    #: Where the footprint was last blocked by unobserved ground (m) and for how many ticks
+    _unseen: tuple[np.ndarray, int] | None = None
     call_timeout_s: float = PLUGIN_CALL_TIMEOUT_S
     work_time_s: float = 0.0  # wall time spent in plugin calls and map updates (for benchmarks)
     #: Counts the map changes a path must answer at once (probe results, avoided regions, ground
@@ -118,7 +126,6 @@ class MissionServices:
             return
         self.stood_on = regrid_array(self.stood_on, self._geometry, geo, False)
         self.blind = regrid_array(self.blind, self._geometry, geo, False)
-        self._unseen.clear()  # keyed by cells of the old window
         self._geometry = geo
         self._costmap = None
         self._safety = None
@@ -207,7 +214,9 @@ class MissionServices:
         cm = self.mapper.costmap(self.footprint_radius + PLANNING_MARGIN)
         blind = self.blind & ~self.mapper.observed
         if blind.any():
-            blind = ndimage.binary_dilation(blind, structure=self._disk())  # the footprint's reach
+            # inflated like every lethal cell (footprint plus planning margin, which covers the
+            # wider footprint the step about to be taken is tested with)
+            blind = ndimage.binary_dilation(blind, structure=self._disk(self.footprint_radius + PLANNING_MARGIN))
             cm = cm.copy()  # the mapper's costmap is live: never write into it
             cm.cost[blind] = np.inf
             cm.lethal |= blind
@@ -232,17 +241,26 @@ class MissionServices:
         return disk
 
     def note_unseen(self, xy: np.ndarray) -> None:
-        """The footprint at ``xy`` (m) is blocked by unobserved ground; after
-        ``UNSEEN_PATIENCE_TICKS`` such ticks its cells count as lethal for planning until the
-        camera sees them (unknown is never safe, and waiting will not reveal them)."""
+        """The footprint at ``xy`` (m) is blocked by unobserved ground. After
+        ``UNSEEN_PATIENCE_TICKS`` such ticks within :data:`UNSEEN_SAME_PLACE_M` of the first,
+        the unobserved cells under those footprints (widened by :data:`STEP_MARGIN`) count as
+        lethal for planning until the camera sees them (unknown is never safe, and waiting will
+        not reveal them). The place is compared in metres, not cells: the point the follower
+        finds blocked wanders by a few centimetres from tick to tick."""
         self._follow_map()
-        key = tuple(int(v) for v in self.mapper.map.geometry.world_to_cell(np.atleast_2d(xy))[0])
-        self._unseen[key] = self._unseen.get(key, 0) + 1
-        if self._unseen[key] >= UNSEEN_PATIENCE_TICKS:
-            cells = footprint_cells(self.mapper.map.geometry, xy, self.footprint_radius)
-            unseen = ~(self.mapper.observed[cells[:, 0], cells[:, 1]] | self.stood_on[cells[:, 0], cells[:, 1]])
-            self.blind[cells[unseen, 0], cells[unseen, 1]] = True
-            self._unseen.pop(key)
+        xy = np.asarray(xy, dtype=np.float64).reshape(2)
+        if self._unseen is not None and float(np.linalg.norm(xy - self._unseen[0])) <= UNSEEN_SAME_PLACE_M:
+            first, ticks = self._unseen[0], self._unseen[1] + 1
+        else:
+            first, ticks = xy, 1
+        self._unseen = (first, ticks)
+        if ticks >= UNSEEN_PATIENCE_TICKS:
+            geo = self.mapper.map.geometry
+            for at in (first, xy):
+                cells = footprint_cells(geo, at, self.footprint_radius + STEP_MARGIN)
+                unseen = ~(self.mapper.observed[cells[:, 0], cells[:, 1]] | self.stood_on[cells[:, 0], cells[:, 1]])
+                self.blind[cells[unseen, 0], cells[unseen, 1]] = True
+            self._unseen = None
             self.revise()
             self.event(f"ground near ({xy[0]:.2f}, {xy[1]:.2f}) stays unseen: planning around it")
 
@@ -296,12 +314,17 @@ class MissionServices:
                 elif regions.region(rid).collapsibility is None:
                     lut[rid] = UNPROBED
             flags |= lut[region]
-        rim = int(np.abs(disk_offsets(self.footprint_radius, grid.geometry.resolution)).max()) + 1
+        rim = int(np.abs(disk_offsets(self.footprint_radius + STEP_MARGIN, grid.geometry.resolution)).max()) + 1
         return np.pad(flags, rim), rim
 
-    def path_problem(self, points: np.ndarray) -> tuple[int, str] | None:
+    def path_problem(self, points: np.ndarray, margin: float = 0.0,
+                     moving_from: np.ndarray | None = None) -> tuple[int, str] | None:
         """The first of (N, 2) footprint centres ``points`` (m) that would be unsafe, as
-        (index, why), or None when all are safe.
+        (index, why), or None when all are safe. ``margin`` (m, at most :data:`STEP_MARGIN`)
+        widens the footprint for unobserved ground, for a step the gait may not place exactly
+        (lethal ground is kept further off by the planner's margin already); with
+        ``moving_from`` (the base's position now, m) the widening counts only the cells the step
+        comes closer to, so a robot that stands that close to unseen ground may step away.
 
         Never an unobserved cell, a lethal cell, an avoided region, or (unless the policy trusts
         vision) a questionable region whose collapsibility is unknown (DESIGN section 3). Cells
@@ -313,9 +336,20 @@ class MissionServices:
         padded, rim = self._padded_safety()  # first: it follows a moved map
         geo = self.mapper.map.geometry
         offsets = disk_offsets(self.footprint_radius, geo.resolution)
+        forbidden = np.full(len(offsets), UNSEEN | LETHAL | AVOIDED | (0 if self.policy.allow_questionable else UNPROBED),
+                            dtype=np.uint8)
         centre = np.floor((pts - geo.origin) / geo.resolution).astype(np.intp)
+        if margin > 0:  # the ring the margin adds is tested for unobserved ground only
+            ring = _ring_offsets(self.footprint_radius, self.footprint_radius + min(margin, STEP_MARGIN), geo.resolution)
+            ring_forbidden = np.full((len(pts), len(ring)), UNSEEN, dtype=np.uint8)
+            if moving_from is not None:  # cells the step does not come closer to are not its risk
+                cells = (centre[:, None, :] + ring[None, :, :] + 0.5) * geo.resolution + np.asarray(geo.origin)
+                nearer = (np.linalg.norm(cells - pts[:, None, :], axis=2)
+                          < np.linalg.norm(cells - np.asarray(moving_from, dtype=np.float64).reshape(1, 1, 2), axis=2))
+                ring_forbidden[~nearer] = 0
+            offsets = np.vstack([offsets, ring])
+            forbidden = np.concatenate([np.broadcast_to(forbidden, (len(pts), len(forbidden))), ring_forbidden], axis=1)
         nx, ny = geo.shape
-        forbidden = np.uint8(UNSEEN | LETHAL | AVOIDED | (0 if self.policy.allow_questionable else UNPROBED))
         # the footprints of centres on the map stay within the zero rim: one gather, no clipping
         on_map = (centre >= 0).all(axis=1) & (centre[:, 0] < nx) & (centre[:, 1] < ny)
         i = centre[:, 0, None] + offsets[None, :, 0]
@@ -354,6 +388,13 @@ class MissionServices:
         (see :meth:`path_problem`)."""
         found = self.path_problem(np.asarray(xy, dtype=np.float64).reshape(1, 2))
         return None if found is None else found[1]
+
+
+@functools.lru_cache(maxsize=16)
+def _ring_offsets(inner: float, outer: float, resolution: float) -> np.ndarray:
+    """Cell offsets of the disk of radius ``outer`` (m) that the one of ``inner`` lacks."""
+    wide, disk = disk_offsets(outer, resolution), disk_offsets(inner, resolution)
+    return wide[~(wide[:, None, :] == disk[None, :, :]).all(axis=2).any(axis=1)]
 
 
 def finite_or_raise(label: str, value: float) -> float:

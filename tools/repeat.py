@@ -56,6 +56,8 @@ def repeat_suite(n: int, pytest_args: list[str]) -> int:
         failed_in.update(failures)
         last = result.stdout.strip().splitlines()[-1] if result.stdout.strip() else ""
         print(f"suite run {k + 1:2d}/{n}: exit {result.returncode}  {last}  ({time.perf_counter() - started:.0f} s)", flush=True)
+        for test in failures:
+            print(f"    failed: {test}", flush=True)
         bad_runs += result.returncode != 0
     for test, count in sorted(failed_in.items()):
         print(f"{'failed always' if count == n else 'FLAKY'}: {test} failed in {count} of {n} runs")

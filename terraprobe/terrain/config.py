@@ -10,16 +10,23 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 
+#: The highest step (m) the simulated AlienGo's trot walks over (docs/terrain.md, measured with
+#: ``python -m terraprobe.benchmarks.step_calibration``).
+CRITICAL_STEP_M: float = 0.045
+
+
 @dataclass(frozen=True)
 class GeometryWeights:
     """Algorithm 1, line 7: T = 1 - (w1 G1/c1 + w2 G2/c2), G1 roughness (m), G2 slope (rad),
-    both over a ``window`` m square plane-fit window."""
+    both over a ``window`` m square plane-fit window; and T = 0 where the step height in that
+    window exceeds ``critical_step`` (m; None: no step gate, the paper's formula alone)."""
 
     w_roughness: float = 0.5
     w_slope: float = 0.5
     critical_roughness: float = 0.1  # m
     critical_slope: float = 0.5  # rad
     window: float = 0.25  # m
+    critical_step: float | None = CRITICAL_STEP_M
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,8 @@ class PlaneFit(NamedTuple):
     roughness: np.ndarray  # m
     slope_variance: np.ndarray  # rad^2 (first order, from the elevation variance)
     roughness_variance: np.ndarray  # m^2 (first order)
+    gradient_x: np.ndarray  # m/m, the plane's dz/dx (along the grid's first axis)
+    gradient_y: np.ndarray  # m/m, dz/dy
 
 
 def plane_fit(
@@ -58,7 +60,7 @@ def plane_fit(
     m = np.isfinite(elevation)
     nan = np.full(elevation.shape, np.nan, dtype=np.float32)
     if not m.any():
-        return PlaneFit(nan, nan.copy(), nan.copy(), nan.copy())
+        return PlaneFit(nan, nan.copy(), nan.copy(), nan.copy(), nan.copy(), nan.copy())
     mf = m.astype(np.float64)
     z0 = float(np.mean(elevation[m]))
     z = np.where(m, elevation.astype(np.float64) - z0, 0.0)
@@ -98,5 +100,5 @@ def plane_fit(
             rough_var = (rough2 + s2) / (2.0 * dof)
         else:
             slope_var = rough_var = np.full(elevation.shape, np.nan)
-    out = [np.where(ok, a, np.nan).astype(np.float32) for a in (slope, roughness, slope_var, rough_var)]
+    out = [np.where(ok, a, np.nan).astype(np.float32) for a in (slope, roughness, slope_var, rough_var, b, c)]
     return PlaneFit(*out)

@@ -5,7 +5,8 @@ the whole map: depth -> points (:mod:`.projection`) -> per-cell heights fused in
 (:mod:`.elevation`, paper Eq. 1) -> ``slope`` / ``roughness`` (:mod:`.geometry`) -> class fractions
 fused into ``semantic/<class>`` (:mod:`.semantics`) -> questionable ``region`` ids
 (:mod:`.regions`) -> collapsibility of probed regions passed to new cells (:mod:`.collapsibility`)
--> ``traversability`` (paper Algorithm 1, :mod:`.traversability`). ``costmap`` brings the costmap
+-> ``step`` (:mod:`.step`) -> ``traversability`` (paper Algorithm 1, :mod:`.traversability`, with
+the step gate). ``costmap`` brings the costmap
 up to date over the boxes changed since its last call (plus the footprint radius).
 
 The map is either **fixed** (one geometry for the whole run: cells outside it do not exist and
@@ -19,7 +20,7 @@ a consumer that keeps per-cell state compares the geometry with the one it last 
 
 Layers (DESIGN section 3), all ``(nx, ny)`` over the current geometry: ``elevation`` (m),
 ``elevation_variance`` (m^2), ``observed`` (bool), ``slope`` (rad), ``slope_variance`` (rad^2),
-``roughness`` (m), ``roughness_variance`` (m^2), ``semantic/<class>`` (probability),
+``roughness`` (m), ``roughness_variance`` (m^2), ``step`` (m, :mod:`.step`), ``semantic/<class>`` (probability),
 ``semantic_variance/<class>``, ``region`` (int32, 0 = none), ``collapsibility``,
 ``collapsibility_variance``, ``traversability``, ``traversability_variance`` (unitless).
 """
@@ -53,13 +54,19 @@ from terraprobe.terrain.semantics import (
     semantic_known,
     variance_layer_name,
 )
+from terraprobe.terrain.step import SEE_THROUGH_EVIDENCE, see_through_fringe, step_height
 from terraprobe.terrain.traversability import costmap_layers, geometric_traversability, hierarchical_traversability
 from terraprobe.types import SEMANTIC_CLASSES, RGBDFrame, Segmentation
 
 _FLOAT_LAYERS = (
     "elevation", "elevation_variance", "slope", "slope_variance", "roughness", "roughness_variance",
-    "collapsibility", "collapsibility_variance", "traversability", "traversability_variance",
+    "step", "collapsibility", "collapsibility_variance", "traversability", "traversability_variance",
 )
+
+
+#: Two presses of one region whose collapsibilities differ by no more than this measure the same
+#: ground (fused); further apart, the worse one stands (20 N of force at the paper's F_hard).
+PROBES_AGREE: float = 0.2
 
 
 def _room(window: int) -> int:
@@ -183,21 +190,28 @@ class TerrainMapper:
                        mean.reshape(box.shape), var.reshape(box.shape))
         self.map["observed"][sl] |= (count > 0).reshape(box.shape)
 
+        # semantics and regions (first: the step leaves out cells the classes speak for)
+        dirty = EMPTY
+        if seg is not None:
+            dirty = self._integrate_semantics(seg, pixel, cell, count, box)
+
         # geometry over the box grown by the half window; it reads a half window more
         h = self.window // 2
         upd = box.grow(h, geo.shape)
         data = upd.grow(h, geo.shape)
-        fit = plane_fit(self.map["elevation"][data.slices], geo.resolution, self.window,
-                        self.map["elevation_variance"][data.slices])
+        elevation, variance = self.map["elevation"][data.slices], self.map["elevation_variance"][data.slices]
+        fit = plane_fit(elevation, geo.resolution, self.window, variance)
         inner = upd.within(data)
         for name, arr in zip(("slope", "roughness", "slope_variance", "roughness_variance"), fit):
             self.map[name][upd.slices] = arr[inner]
-        dirty = upd
-
-        # semantics and regions
-        if seg is not None:
-            dirty = dirty.union(self._integrate_semantics(seg, pixel, cell, count, box))
-        self._update_traversability(dirty)
+        exclude = np.zeros(data.shape, dtype=bool)
+        with np.errstate(invalid="ignore"):
+            for cls in self._semantic:
+                exclude |= self.map[layer_name(cls)][data.slices] >= SEE_THROUGH_EVIDENCE
+        exclude = see_through_fringe(exclude)
+        step = step_height(elevation, variance, self.window, geo.resolution, fit.gradient_x, fit.gradient_y, exclude)
+        self.map["step"][upd.slices] = step[inner]
+        self._update_traversability(dirty.union(upd))
 
     # --- a growing map ---------------------------------------------------------------------
     def _make_room(self, fi: np.ndarray, fj: np.ndarray) -> tuple[int, int] | None:
@@ -305,6 +319,9 @@ class TerrainMapper:
             score_var[take] = v[take]
         geometric = geometric_traversability(self.map["roughness"][sl], self.map["slope"][sl], g.w_roughness,
                                              g.critical_roughness, g.w_slope, g.critical_slope)
+        if g.critical_step is not None:  # a step the legs cannot take is untraversable, whatever the plane says
+            with np.errstate(invalid="ignore"):
+                geometric = np.where(self.map["step"][sl] > g.critical_step, np.float32(0.0), geometric)
         geometric_var = ((g.w_roughness / g.critical_roughness) ** 2 * self.map["roughness_variance"][sl]
                          + (g.w_slope / g.critical_slope) ** 2 * self.map["slope_variance"][sl])
         t, v = hierarchical_traversability(self.map["collapsibility"][sl], score, geometric,
@@ -316,20 +333,28 @@ class TerrainMapper:
 
     # --- probing -----------------------------------------------------------------------------
     def apply_probe(self, region_id: int, collapsibility: float) -> None:
-        """Fuse a probe's collapsibility (paper Eq. 5 value in [0, 1]) into every cell of region
-        ``region_id`` with the low constant variance; cells joining the region later inherit it."""
+        """Give a probe's collapsibility (paper Eq. 5 value in [0, 1]) to every cell of region
+        ``region_id`` with the low constant variance; cells joining the region later inherit it.
+
+        A second press that agrees with the region's estimate (within :data:`PROBES_AGREE`) is
+        the same ground measured again and is fused with it (Eq. 1); one that disagrees says the
+        region is not all alike, and the worse (higher) collapsibility wins, on every cell."""
         c = check_collapsibility(collapsibility)
         r = self.regions.region(region_id)
+        box, cells = self.regions.mask(region_id)
+        coll, cvar = self.map["collapsibility"][box.slices], self.map["collapsibility_variance"][box.slices]
         if r.collapsibility is None:
             mean, var = c, COLLAPSIBILITY_MEASUREMENT_VARIANCE
-        else:
+            fuse_probe(coll, cvar, cells, c)
+        elif abs(c - r.collapsibility) <= PROBES_AGREE:
             m, v = fuse(np.float64(r.collapsibility), np.float64(r.collapsibility_variance), c,
                         COLLAPSIBILITY_MEASUREMENT_VARIANCE)
             mean, var = float(m), float(v)
+            fuse_probe(coll, cvar, cells, c)
+        else:
+            mean, var = max(c, r.collapsibility), COLLAPSIBILITY_MEASUREMENT_VARIANCE
+            seed_cells(coll, cvar, cells, mean, var, overwrite=True)
         self.regions.set_probe(region_id, mean, var)
-        box, cells = self.regions.mask(region_id)
-        fuse_probe(self.map["collapsibility"][box.slices], self.map["collapsibility_variance"][box.slices],
-                   cells, c)
         self._update_traversability(box)
 
     # --- outputs -----------------------------------------------------------------------------

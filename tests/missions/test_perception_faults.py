@@ -58,3 +58,42 @@ def test_each_fault_stops_the_base_within_one_tick_of_the_bound(run):
         during = commands[(commands[:, 0] >= stop["t"] - 1e-6) & (commands[:, 0] < stop["until"] - 1e-6)]
         assert len(during) >= 10 and not np.any(during[:, 1:])  # every step of the stop: zero velocity
     assert any(e.startswith("stopped: the newest frame in the maps") for _, e in report["events"])
+
+
+@pytest.fixture(scope="module")
+def jumped():
+    """The paper mission with odometry jumping 0.5 m along +x at 20 s and staying off (at 10 s the
+    run stalls in the lane south of the bush, beside ground its camera never sees: docs/reliability.md)."""
+    registry = load_registry(autoload=False)
+    faults = "[{kind: odom_jump, start_s: 20, duration_s: null, value: 0.5}]"
+    loaded = load_mission("plants-on-soft-soil", [f"plugins.rig={{use: faulty, with: {{wraps: {{use: pybullet}}, faults: {faults}}}}}"], registry)
+    runner = MissionRunner(loaded, registry)
+    runner.setup()
+    runner.run()
+    report = runner.report()
+    truth = runner.rig.inner.inner.state().pose  # the simulated robot's own pose, under both odometries
+    correction = runner.rig.correction
+    runner.close()
+    return loaded.mission, report, truth, correction
+
+
+def test_an_odometry_jump_stops_the_base_and_the_mission_finishes(jumped):
+    mission, report, truth, correction = jumped
+    assert report["outcome"] == "reached", report["reason"]
+    assert report["falls"] == [] and report["safety_violations"] == []
+    [stop] = report["perception_stops"]
+    assert stop["t"] == pytest.approx(20.0, abs=1e-6) and "odometry jumped 0.50 m in one tick" in stop["cause"]
+    # back once a frame captured after the jump is in the maps: the camera's latency plus a tick or two
+    assert 20.0 < stop["until"] <= 20.0 + 0.6
+    assert any("the map frame absorbs it" in e for _, e in report["events"])
+
+
+def test_the_map_frame_absorbs_the_jump_so_the_robot_ends_at_the_true_goal(jumped):
+    mission, report, truth, correction = jumped
+    # the correction undoes the jump, less at most one tick of the walk it predicted
+    assert correction.x == pytest.approx(-0.5, abs=mission.robot.speed / mission.limits.rate)
+    assert correction.y == pytest.approx(0.0, abs=0.02) and correction.yaw == 0.0
+    goal = np.asarray(mission.goal.position)
+    believed = np.asarray(report["final_pose"][:2])
+    assert np.linalg.norm(believed - goal) <= mission.goal.tolerance
+    assert np.linalg.norm(np.array([truth.x, truth.y]) - goal) <= mission.goal.tolerance + 0.1

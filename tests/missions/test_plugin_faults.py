@@ -22,7 +22,11 @@ from terraprobe.types import ForceSample, Path, Segmentation
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
-HANG_S = 2.0  # each hanging call sleeps this long; the test's call budget is 0.3 s
+#: Each hanging call sleeps this long; the test's plugin-call budget is CALL_BUDGET_S, and the
+#: tick's TICK_BUDGET_S. Both are many times what a call or a tick takes on a loaded machine, so
+#: no healthy call is cut off.
+HANG_S = 8.0
+CALL_BUDGET_S = 1.0
 
 
 def _misbehave(fault: str, good):
@@ -105,7 +109,7 @@ def test_a_failing_plugin_stops_the_robot_and_is_named(kind, fault, tmp_path):
     loaded = load_mission("plants-on-soft-soil", [f"plugins.{kind}.use=bad", "limits.sim_time=40"], registry)
     runner = MissionRunner(loaded, registry, out_dir=tmp_path)
     runner.setup()
-    runner.services.call_timeout_s = 0.3
+    runner.services.call_timeout_s = CALL_BUDGET_S
     runner.run()
     report = runner.finish()
     saved = json.loads((tmp_path / "report.json").read_text())
@@ -141,8 +145,7 @@ def _behaviour(fault):
 import py_trees  # noqa: E402
 
 
-#: The whole tick's budget in the hang tests (s): several times a slow tick's wall time here.
-TICK_BUDGET_S = 1.5
+TICK_BUDGET_S = 4.0
 
 
 @pytest.mark.parametrize("fault", ["raises", "wrong-type", "hangs"])
@@ -153,7 +156,8 @@ def test_a_failing_behaviour_is_named(fault, tmp_path):
     loaded = load_mission("plants-on-soft-soil", [f"tree={tree}", "limits.sim_time=20"], registry)
     runner = MissionRunner(loaded, registry, out_dir=tmp_path)
     runner.setup()
-    runner.tick_timeout_s = TICK_BUDGET_S
+    if fault == "hangs":
+        runner.tick_timeout_s = TICK_BUDGET_S
     commands = _record_commands(runner)
     runner.run()
     report = runner.finish()
