@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
 from terraprobe.errors import NoPathError
 from terraprobe.navigation import points_ahead, pursuit_command, wrap_angle
-from terraprobe.services import STEP_MARGIN, PluginCallError
+from terraprobe.services import PluginCallError
 
 
 def step_poses(pose, forward: float, yaw_rate: float, dt: float) -> np.ndarray:
@@ -60,13 +60,8 @@ class PathDriver:
                                  services.mapper.map.geometry.resolution * 2)
             # the step itself, not only the path: where this command takes the base in one tick
             # (half and whole), tested first; a robot beside its path steps off the checked line
-            step = step_poses(state.pose, forward, yaw_rate, 1.0 / services.mission.limits.rate)
-            # with the gait's margin toward unobserved ground the step comes closer to
-            found = services.path_problem(step, margin=STEP_MARGIN, moving_from=state.pose.xy)
-            if found is None:
-                found = services.path_problem(ahead)
-                found = None if found is None else (found[0] + len(step), found[1])
-            ahead = np.vstack([step, ahead])
+            ahead = np.vstack([step_poses(state.pose, forward, yaw_rate, 1.0 / services.mission.limits.rate), ahead])
+            found = services.path_problem(ahead)
             if found is not None:
                 k, problem = found
                 point = ahead[k]

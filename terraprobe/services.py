@@ -7,7 +7,6 @@ returns NaN or hangs is named and turned into an ``aborted`` mission.
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from collections.abc import Callable
@@ -33,9 +32,9 @@ FOOTPRINT_RADIUS = 0.3
 #: few centimetres by which the gait strays from the path never put a foot on them.
 PLANNING_MARGIN = 0.1
 
-#: How far (m) the base may land from where one tick's command should take it (the trot's sway
-#: and tracking error): the step about to be taken is tested with the footprint widened by it.
-STEP_MARGIN = 0.05
+#: Ground found blind is marked this far (m) beyond the footprint: the point the follower finds
+#: blocked wanders by a few centimetres from tick to tick, and so do the cells it is blocked by.
+BLIND_MARGIN = 0.05
 
 #: Ground known at the start beyond the footprint (m): the robot starts where it was placed, and
 #: the camera, looking ahead, cannot see the first half metre in front of its feet.
@@ -214,8 +213,8 @@ class MissionServices:
         cm = self.mapper.costmap(self.footprint_radius + PLANNING_MARGIN)
         blind = self.blind & ~self.mapper.observed
         if blind.any():
-            # inflated like every lethal cell (footprint plus planning margin, which covers the
-            # wider footprint the step about to be taken is tested with)
+            # inflated like every lethal cell (footprint plus planning margin): a plan that grazes
+            # ground found blind is one the step check refuses, and the robot would stand before it
             blind = ndimage.binary_dilation(blind, structure=self._disk(self.footprint_radius + PLANNING_MARGIN))
             cm = cm.copy()  # the mapper's costmap is live: never write into it
             cm.cost[blind] = np.inf
@@ -243,7 +242,7 @@ class MissionServices:
     def note_unseen(self, xy: np.ndarray) -> None:
         """The footprint at ``xy`` (m) is blocked by unobserved ground. After
         ``UNSEEN_PATIENCE_TICKS`` such ticks within :data:`UNSEEN_SAME_PLACE_M` of the first,
-        the unobserved cells under those footprints (widened by :data:`STEP_MARGIN`) count as
+        the unobserved cells under those footprints (widened by :data:`BLIND_MARGIN`) count as
         lethal for planning until the camera sees them (unknown is never safe, and waiting will
         not reveal them). The place is compared in metres, not cells: the point the follower
         finds blocked wanders by a few centimetres from tick to tick."""
@@ -257,7 +256,7 @@ class MissionServices:
         if ticks >= UNSEEN_PATIENCE_TICKS:
             geo = self.mapper.map.geometry
             for at in (first, xy):
-                cells = footprint_cells(geo, at, self.footprint_radius + STEP_MARGIN)
+                cells = footprint_cells(geo, at, self.footprint_radius + BLIND_MARGIN)
                 unseen = ~(self.mapper.observed[cells[:, 0], cells[:, 1]] | self.stood_on[cells[:, 0], cells[:, 1]])
                 self.blind[cells[unseen, 0], cells[unseen, 1]] = True
             self._unseen = None
@@ -314,17 +313,12 @@ class MissionServices:
                 elif regions.region(rid).collapsibility is None:
                     lut[rid] = UNPROBED
             flags |= lut[region]
-        rim = int(np.abs(disk_offsets(self.footprint_radius + STEP_MARGIN, grid.geometry.resolution)).max()) + 1
+        rim = int(np.abs(disk_offsets(self.footprint_radius, grid.geometry.resolution)).max()) + 1
         return np.pad(flags, rim), rim
 
-    def path_problem(self, points: np.ndarray, margin: float = 0.0,
-                     moving_from: np.ndarray | None = None) -> tuple[int, str] | None:
+    def path_problem(self, points: np.ndarray) -> tuple[int, str] | None:
         """The first of (N, 2) footprint centres ``points`` (m) that would be unsafe, as
-        (index, why), or None when all are safe. ``margin`` (m, at most :data:`STEP_MARGIN`)
-        widens the footprint for unobserved ground, for a step the gait may not place exactly
-        (lethal ground is kept further off by the planner's margin already); with
-        ``moving_from`` (the base's position now, m) the widening counts only the cells the step
-        comes closer to, so a robot that stands that close to unseen ground may step away.
+        (index, why), or None when all are safe.
 
         Never an unobserved cell, a lethal cell, an avoided region, or (unless the policy trusts
         vision) a questionable region whose collapsibility is unknown (DESIGN section 3). Cells
@@ -339,16 +333,6 @@ class MissionServices:
         forbidden = np.full(len(offsets), UNSEEN | LETHAL | AVOIDED | (0 if self.policy.allow_questionable else UNPROBED),
                             dtype=np.uint8)
         centre = np.floor((pts - geo.origin) / geo.resolution).astype(np.intp)
-        if margin > 0:  # the ring the margin adds is tested for unobserved ground only
-            ring = _ring_offsets(self.footprint_radius, self.footprint_radius + min(margin, STEP_MARGIN), geo.resolution)
-            ring_forbidden = np.full((len(pts), len(ring)), UNSEEN, dtype=np.uint8)
-            if moving_from is not None:  # cells the step does not come closer to are not its risk
-                cells = (centre[:, None, :] + ring[None, :, :] + 0.5) * geo.resolution + np.asarray(geo.origin)
-                nearer = (np.linalg.norm(cells - pts[:, None, :], axis=2)
-                          < np.linalg.norm(cells - np.asarray(moving_from, dtype=np.float64).reshape(1, 1, 2), axis=2))
-                ring_forbidden[~nearer] = 0
-            offsets = np.vstack([offsets, ring])
-            forbidden = np.concatenate([np.broadcast_to(forbidden, (len(pts), len(forbidden))), ring_forbidden], axis=1)
         nx, ny = geo.shape
         # the footprints of centres on the map stay within the zero rim: one gather, no clipping
         on_map = (centre >= 0).all(axis=1) & (centre[:, 0] < nx) & (centre[:, 1] < ny)
@@ -388,13 +372,6 @@ class MissionServices:
         (see :meth:`path_problem`)."""
         found = self.path_problem(np.asarray(xy, dtype=np.float64).reshape(1, 2))
         return None if found is None else found[1]
-
-
-@functools.lru_cache(maxsize=16)
-def _ring_offsets(inner: float, outer: float, resolution: float) -> np.ndarray:
-    """Cell offsets of the disk of radius ``outer`` (m) that the one of ``inner`` lacks."""
-    wide, disk = disk_offsets(outer, resolution), disk_offsets(inner, resolution)
-    return wide[~(wide[:, None, :] == disk[None, :, :]).all(axis=2).any(axis=1)]
 
 
 def finite_or_raise(label: str, value: float) -> float:
