@@ -327,7 +327,7 @@ class MissionRunner:
         jump = math.hypot(x - px, y - py)
         limit = ODOMETRY_JUMP_FACTOR * self.mission.robot.speed / self.mission.limits.rate + ODOMETRY_JUMP_SLACK_M
         jumped = jump > limit
-        if jumped:  # not a step: no distance walked, no ground stood on, no footprint test
+        if jumped:  # no footprint test, no ground stood on; the distance walked is the predicted move
             # where the robot would be had odometry not jumped: on at its last tick's velocity
             vx, vy = self._last_move
             dx, dy = self.rig.absorb((px + vx, py + vy), self.rig.time)

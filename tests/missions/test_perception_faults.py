@@ -62,8 +62,7 @@ def test_each_fault_stops_the_base_within_one_tick_of_the_bound(run):
 
 @pytest.fixture(scope="module")
 def jumped():
-    """The paper mission with odometry jumping 0.5 m along +x at 20 s and staying off (at 10 s the
-    run stalls in the lane south of the bush, beside ground its camera never sees: docs/reliability.md)."""
+    """The paper mission with odometry jumping 0.5 m along +x at 20 s and staying off."""
     registry = load_registry(autoload=False)
     faults = "[{kind: odom_jump, start_s: 20, duration_s: null, value: 0.5}]"
     loaded = load_mission("plants-on-soft-soil", [f"plugins.rig={{use: faulty, with: {{wraps: {{use: pybullet}}, faults: {faults}}}}}"], registry)
