@@ -10,8 +10,9 @@ cells' measurement noise could explain. A smooth ramp has no step (its slope is 
 slope criterion); a field of rocks as high as a leg can lift has a low roughness and a gentle
 slope, since a plane averages it out, but a step that trips the gait.
 
-Cells with evidence of a see-through class (plants: the camera sees blade tops, not the ground)
-are left out of every window (``exclude``), and so are the cells within
+Cells with evidence of a class the map scores by class (the mapper passes every semantic class:
+for plants the camera sees blade tops, not the ground) are left out of every window
+(``exclude``), and so are the cells within
 :data:`SEE_THROUGH_FRINGE_CELLS` of them (:func:`see_through_fringe`): depth pixels on a blade's
 silhouette fall between blade and ground and the segmenter labels them ground, so a plant's rim
 holds heights that are neither. Those cells are judged by their class (Algorithm 1's semantic
