@@ -14,12 +14,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
-
 import numpy as np
 
-from terraprobe.rig import ArmStatus, GroundTruth, Rig
-from terraprobe.types import Fall, ForceSample, Pose2D, RGBDFrame, RobotState
+from terraprobe.rig import ArmStatus, GroundTruth, Rig, RigWrapper
+from terraprobe.types import Pose2D, RGBDFrame, RobotState
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,12 +62,12 @@ def _wrap(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
 
 
-class MapFrameRig(Rig):
+class MapFrameRig(RigWrapper):
     """``rig`` seen in the map frame: its odometry composed with the correction ``map <- odom``
     (identity until :meth:`absorb`). Rig extras (``press_force_limit``, ...) pass through."""
 
     def __init__(self, rig: Rig):
-        self.inner = rig
+        super().__init__(rig)
         self.correction = Planar()
         #: Frames captured at or before this mission time (s) are withheld (see :meth:`absorb`).
         self.withhold_until: float | None = None
@@ -122,41 +120,3 @@ class MapFrameRig(Rig):
         if not self.correction.identity:
             x, y = self.correction.inverse().apply(x, y)
         return self.inner.ground_truth(x, y)
-
-    # --- the rest passes through ----------------------------------------------------------------
-    @property
-    def time(self) -> float:
-        return self.inner.time
-
-    def step(self, duration: float) -> None:
-        self.inner.step(duration)
-
-    def set_velocity(self, forward: float, yaw_rate: float) -> None:
-        self.inner.set_velocity(forward, yaw_rate)
-
-    def stop(self) -> None:
-        self.inner.stop()
-
-    @property
-    def peak_foot_load(self) -> float:
-        return self.inner.peak_foot_load
-
-    def arm_retract(self) -> None:
-        self.inner.arm_retract()
-
-    def arm_reach(self) -> tuple[float, float]:
-        return self.inner.arm_reach()
-
-    def tip_samples(self, since: float) -> list[ForceSample]:
-        return self.inner.tip_samples(since)
-
-    def fall(self) -> Fall | None:
-        return self.inner.fall()
-
-    def close(self) -> None:
-        self.inner.close()
-
-    def __getattr__(self, name: str) -> Any:
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import enum
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Any
 
 from terraprobe.types import Fall, ForceSample, RGBDFrame, RobotState
 
@@ -119,3 +120,64 @@ class Rig(ABC):
 
     def close(self) -> None:
         """Release the rig's resources. Idempotent."""
+
+
+class RigWrapper(Rig):
+    """A rig that passes every call to ``inner``, the rig it wraps: subclasses override what
+    they change (a faulted camera, a corrected pose). Rig extras the wrapped rig has
+    (``press_force_limit``, ...) pass through as attributes."""
+
+    def __init__(self, inner: Rig):
+        self.inner = inner
+
+    @property
+    def time(self) -> float:
+        return self.inner.time
+
+    def step(self, duration: float) -> None:
+        self.inner.step(duration)
+
+    def state(self) -> RobotState:
+        return self.inner.state()
+
+    def frame(self) -> RGBDFrame:
+        return self.inner.frame()
+
+    def set_velocity(self, forward: float, yaw_rate: float) -> None:
+        self.inner.set_velocity(forward, yaw_rate)
+
+    def stop(self) -> None:
+        self.inner.stop()
+
+    @property
+    def peak_foot_load(self) -> float:
+        return self.inner.peak_foot_load
+
+    def arm_probe(self, target: tuple[float, float]) -> None:
+        self.inner.arm_probe(target)
+
+    def arm_retract(self) -> None:
+        self.inner.arm_retract()
+
+    def arm_status(self) -> ArmStatus:
+        return self.inner.arm_status()
+
+    def arm_reach(self) -> tuple[float, float]:
+        return self.inner.arm_reach()
+
+    def tip_samples(self, since: float) -> list[ForceSample]:
+        return self.inner.tip_samples(since)
+
+    def fall(self) -> Fall | None:
+        return self.inner.fall()
+
+    def ground_truth(self, x: float, y: float) -> GroundTruth | None:
+        return self.inner.ground_truth(x, y)
+
+    def close(self) -> None:
+        self.inner.close()
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "inner":  # not set yet (during __init__): no recursion
+            raise AttributeError(name)
+        return getattr(self.inner, name)

@@ -32,8 +32,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.errors import PluginError
 from terraprobe.plugins_api import PluginContext, as_params
-from terraprobe.rig import ArmStatus, GroundTruth, Rig
-from terraprobe.types import Fall, ForceSample, Pose2D, RGBDFrame, RobotState
+from terraprobe.rig import ArmStatus, GroundTruth, RigWrapper
+from terraprobe.types import Pose2D, RGBDFrame, RobotState
 
 RigFaultKind = Literal["frame_missing", "frame_stale", "frame_frozen", "depth_nan", "depth_zero", "odom_jump", "odom_drift"]
 DEFAULT_VALUES = {"frame_stale": 2.0, "odom_jump": 0.5, "odom_drift": 0.02}
@@ -76,7 +76,7 @@ class FaultyRigParams(BaseModel):
     """The faults; default: frames missing from 10 s to 15 s."""
 
 
-class FaultyRig(Rig):
+class FaultyRig(RigWrapper):
     """A rig whose camera and odometry lie as configured (module docstring)."""
 
     Params: ClassVar[type[BaseModel]] = FaultyRigParams
@@ -89,7 +89,7 @@ class FaultyRig(Rig):
             raise PluginError("faulty", "rig", "the faulty rig needs the registry (context.registry) to build the rig it wraps")
         if params.wraps.use == "faulty":
             raise PluginError("faulty", "rig", "the faulty rig cannot wrap itself")
-        self.inner: Rig = create(context.registry, "rig", params.wraps.use, params.wraps.with_, context)
+        super().__init__(create(context.registry, "rig", params.wraps.use, params.wraps.with_, context))
         self.faults = list(params.faults)
         self._held: RGBDFrame | None = None  # the frame a missing or frozen camera shows
         self._recent: deque[RGBDFrame] = deque(maxlen=200)
@@ -105,13 +105,6 @@ class FaultyRig(Rig):
                 end = t if f.duration_s is None else min(t, f.start_s + f.duration_s)
                 off += f.magnitude() * (end - f.start_s)
         return off
-
-    @property
-    def time(self) -> float:
-        return self.inner.time
-
-    def step(self, duration: float) -> None:
-        self.inner.step(duration)
 
     def state(self) -> RobotState:
         s = self.inner.state()
@@ -150,45 +143,15 @@ class FaultyRig(Rig):
             self._held = frame
         return frame
 
-    # --- everything else passes through ------------------------------------------------------
-    def set_velocity(self, forward: float, yaw_rate: float) -> None:
-        self.inner.set_velocity(forward, yaw_rate)
-
-    def stop(self) -> None:
-        self.inner.stop()
-
-    @property
-    def peak_foot_load(self) -> float:
-        return self.inner.peak_foot_load
-
+    # --- the arm aims, and ground truth is asked, where the robot believes --------------------
     def arm_probe(self, target: tuple[float, float]) -> None:
         off = self._offset()
         self.inner.arm_probe((target[0] - off, target[1]))  # the robot aims where it believes
-
-    def arm_retract(self) -> None:
-        self.inner.arm_retract()
 
     def arm_status(self) -> ArmStatus:
         s = self.inner.arm_status()
         off = self._offset()
         return s if not off else dataclasses.replace(s, tip=(s.tip[0] + off, s.tip[1], s.tip[2]))
 
-    def arm_reach(self) -> tuple[float, float]:
-        return self.inner.arm_reach()
-
-    def tip_samples(self, since: float) -> list[ForceSample]:
-        return self.inner.tip_samples(since)
-
-    def fall(self) -> Fall | None:
-        return self.inner.fall()
-
     def ground_truth(self, x: float, y: float) -> GroundTruth | None:
         return self.inner.ground_truth(x - self._offset(), y)
-
-    def close(self) -> None:
-        self.inner.close()
-
-    def __getattr__(self, name: str) -> Any:  # rig extras (press_force_limit, ...) pass through
-        if name == "inner":
-            raise AttributeError(name)
-        return getattr(self.inner, name)
