@@ -44,7 +44,7 @@ class ArmStowed(MissionBehaviour):
 
 
 class RegionUnprobed(MissionBehaviour):
-    """The blackboard's ``region`` still has unknown collapsibility."""
+    """The blackboard's ``region`` still has cells no press speaks for."""
 
     reads = ("region",)
 
@@ -52,5 +52,7 @@ class RegionUnprobed(MissionBehaviour):
         rid = self.current_region()
         if rid is None:
             return self.fail("no region")
-        known = self.services.mapper.regions.region(rid).collapsibility is not None
+        mapper = self.services.mapper
+        ij = mapper.regions.cell_indices(rid)
+        known = bool(mapper.probed_cells()[ij[:, 0], ij[:, 1]].all())
         return self.fail(f"region {rid} already probed") if known else Status.SUCCESS

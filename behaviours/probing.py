@@ -162,7 +162,8 @@ class EstimateCollapsibility(MissionBehaviour):
 
 
 class UpdateMap(MissionBehaviour):
-    """Fuse the probe's C into every cell of the region (now and as it grows) (SUCCESS)."""
+    """Fuse the probe's C into the region's cells it speaks for, those within
+    ``probing.coverage`` m of the press point (now and as the region grows) (SUCCESS)."""
 
     reads = ("probe", "region", "target")
 
@@ -171,7 +172,8 @@ class UpdateMap(MissionBehaviour):
         rid = self.current_region()
         if probe is None or probe.get("collapsibility") is None or rid is None:
             return self.fail("no valid probe to apply")
-        self.services.apply_probe(rid, probe["collapsibility"])
+        at = probe.get("at")
+        self.services.apply_probe(rid, probe["collapsibility"], None if at is None else (float(at[0]), float(at[1])))
         return Status.SUCCESS
 
 

@@ -35,6 +35,7 @@ def mapper_config(mission: Mission) -> MapperConfig:
                                  g.critical_step),
         lethal_below=t.lethal_below,
         local_size=t.local_size,
+        probe_coverage=mission.probing.coverage,
     )
 
 

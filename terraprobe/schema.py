@@ -224,6 +224,9 @@ class Probing(Strict):
     )  # m; the reference rig presses F_hard without tipping out to about 0.7 m
     window: Annotated[float, Field(gt=0, le=10, allow_inf_nan=False)] = 0.5  # s, sliding mean over the hold
     retries: Annotated[int, Field(ge=0, le=5)] = 2  # presses again after one not believed
+    #: m: a press speaks for its region's cells this close to its point (farther ones stay
+    #: questionable until pressed near); null: for the whole region, as in the paper
+    coverage: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] | None = 2.0
 
     @field_validator("reach")
     @classmethod

@@ -94,6 +94,8 @@ class MissionServices:
     odometry_suspect: bool = False
     stood_on: np.ndarray | None = None  # cells the legs have carried the robot on
     blind: np.ndarray | None = None  # unobserved cells the camera failed to see from close by
+    #: The cells each avoided region held when the tree gave up on it (see :meth:`avoided_mask`).
+    avoided: np.ndarray | None = None
     #: Where the footprint was last blocked by unobserved ground (m) and for how many ticks
     _unseen: tuple[np.ndarray, int] | None = None
     call_timeout_s: float = PLUGIN_CALL_TIMEOUT_S
@@ -113,11 +115,12 @@ class MissionServices:
         self._geometry = self.mapper.map.geometry
         self.stood_on = np.zeros(self._geometry.shape, dtype=bool)
         self.blind = np.zeros(self._geometry.shape, dtype=bool)
+        self.avoided = np.zeros(self._geometry.shape, dtype=bool)
         self.mark_stood_on(self.footprint_radius + START_CLEARANCE)
 
     def _follow_map(self) -> None:
-        """A growing map moved its window (the geometry changed): move ``stood_on`` and ``blind``
-        with it, cell values at the same world positions (cells that left the window are
+        """A growing map moved its window (the geometry changed): move ``stood_on``, ``blind``
+        and ``avoided`` with it, cell values at the same world positions (cells that left the window are
         forgotten: ground stood on there is observed too, and ground found blind is found again),
         and forget what was derived from the old window."""
         geo = self.mapper.map.geometry
@@ -125,6 +128,7 @@ class MissionServices:
             return
         self.stood_on = regrid_array(self.stood_on, self._geometry, geo, False)
         self.blind = regrid_array(self.blind, self._geometry, geo, False)
+        self.avoided = regrid_array(self.avoided, self._geometry, geo, False)
         self._geometry = geo
         self._costmap = None
         self._safety = None
@@ -191,13 +195,41 @@ class MissionServices:
         self.invalidate()
 
     def avoid_region(self, region_id: int, why: str) -> None:
-        """Make region ``region_id`` lethal for planning and unsafe for the footprint."""
+        """Make region ``region_id`` lethal for planning and unsafe for the footprint
+        (:meth:`avoided_mask` says which cells that covers as the regions change)."""
+        self._follow_map()
         self.avoid_regions[region_id] = why
+        if region_id in self.mapper.regions:
+            cells = self.mapper.regions.cell_indices(region_id)
+            unprobed = ~self.mapper.probed_cells()[cells[:, 0], cells[:, 1]]
+            if unprobed.any():  # the cells the give-up is about: those no press spoke for
+                cells = cells[unprobed]
+            self.avoided[cells[:, 0], cells[:, 1]] = True
         self.revise()
 
-    def apply_probe(self, region_id: int, collapsibility: float) -> None:
-        """Fuse a probe's collapsibility into region ``region_id`` of the map (paper Alg. 1)."""
-        self.timed(self.mapper.apply_probe, region_id, collapsibility)
+    def avoided_mask(self) -> np.ndarray:
+        """Boolean grid of the questionable cells to avoid because the tree gave up on their
+        region: the cells no press spoke for when it gave up, and, as the region grows, every
+        cell of it no press speaks for (the give-up stands for ground still unknown; all of it
+        where a press spoke for the whole region). A press speaks for its own ground, not for
+        cells nobody could probe: one unreachable speck that joins a probed bush does not make
+        the ground the bush's press cleared lethal."""
+        region = self.mapper.map["region"]
+        regions = self.mapper.regions
+        ids = [r for r in {regions.resolve(r) for r in self.avoid_regions} if r is not None]
+        whole = [r for r in ids if regions.region(r).collapsibility is None or None in regions.region(r).probes]
+        mask = self.avoided & (region > 0)
+        if whole:
+            mask |= np.isin(region, whole)
+        if len(whole) < len(ids):
+            mask |= np.isin(region, [r for r in ids if r not in whole]) & ~self.mapper.probed_cells()
+        return mask
+
+    def apply_probe(self, region_id: int, collapsibility: float, at: tuple[float, float] | None = None) -> None:
+        """Fuse a press's collapsibility into region ``region_id`` of the map (paper Alg. 1): into
+        its cells near the press point ``at`` (m), or all of them with None
+        (:meth:`TerrainMapper.apply_probe`)."""
+        self.timed(self.mapper.apply_probe, region_id, collapsibility, at)
         self.revise()
 
     def costmap(self) -> Costmap:
@@ -221,9 +253,7 @@ class MissionServices:
             cm.lethal |= blind
         if self.avoid_regions:
             cm = cm.copy()
-            region = self.mapper.map["region"]
-            resolve = self.mapper.regions.resolve
-            avoid = np.isin(region, [r for r in map(resolve, self.avoid_regions) if r is not None])
+            avoid = self.avoided_mask()
             # inflated like every lethal cell: a plan that grazes an avoided region is one the
             # footprint check refuses, and the robot would stand before it
             avoid = ndimage.binary_dilation(avoid, structure=self._disk(self.footprint_radius + PLANNING_MARGIN))
@@ -301,18 +331,11 @@ class MissionServices:
         isolated = padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:]
         flags = (~seen & ~isolated).astype(np.uint8) * UNSEEN
         flags[grid["traversability"] <= self.mission.terrain.lethal_below] |= LETHAL
-        region = grid["region"]
-        regions = self.mapper.regions
-        ids = regions.ids()
-        if ids:
-            lut = np.zeros(max(int(region.max()), max(ids)) + 1, dtype=np.uint8)
-            avoided = {regions.resolve(r) for r in self.avoid_regions}
-            for rid in ids:
-                if rid in avoided:
-                    lut[rid] = AVOIDED
-                elif regions.region(rid).collapsibility is None:
-                    lut[rid] = UNPROBED
-            flags |= lut[region]
+        if self.mapper.regions.ids():
+            flags[(grid["region"] > 0) & ~self.mapper.probed_cells()] |= UNPROBED
+        if self.avoid_regions:
+            avoid = self.avoided_mask()
+            flags[avoid] = (flags[avoid] & ~np.uint8(UNPROBED)) | AVOIDED
         rim = int(np.abs(disk_offsets(self.footprint_radius, grid.geometry.resolution)).max()) + 1
         return np.pad(flags, rim), rim
 
@@ -321,7 +344,7 @@ class MissionServices:
         (index, why), or None when all are safe.
 
         Never an unobserved cell, a lethal cell, an avoided region, or (unless the policy trusts
-        vision) a questionable region whose collapsibility is unknown (DESIGN section 3). Cells
+        vision) a cell of a questionable region no press spoke for (DESIGN section 3). Cells
         beyond the map's edge are not tested; a footprint wholly outside is ``outside the map``.
         """
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
@@ -359,11 +382,13 @@ class MissionServices:
         if np.any(f & LETHAL):
             return k, "lethal ground"
         # the flags left are AVOIDED or UNPROBED, on region cells: name the lowest id
-        hit = f > 0
-        rid = int(self.mapper.map["region"][i[k][hit], j[k][hit]].min())
-        regions = self.mapper.regions
-        why = {regions.resolve(r): w for r, w in self.avoid_regions.items()}.get(rid)
-        if why is not None:
+        avoided = (f & AVOIDED) > 0
+        hit = avoided if avoided.any() else f > 0
+        ii, jj = np.clip(i[k][hit], 0, nx - 1), np.clip(j[k][hit], 0, ny - 1)
+        rid = int(self.mapper.map["region"][ii, jj].min())
+        if avoided.any():
+            regions = self.mapper.regions
+            why = {regions.resolve(r): w for r, w in self.avoid_regions.items()}.get(rid, "could not be probed")
             return k, f"avoided region {rid} ({why})"
         return k, f"questionable region {rid} not probed"
 

@@ -236,7 +236,7 @@ def _apply_probe(mapper: Any, event: dict, probes: list[dict]) -> None:
     rid = int(mapper.regions.at(xy))
     c = float(event["collapsibility"])
     if rid:
-        mapper.apply_probe(rid, c)
+        mapper.apply_probe(rid, c, (float(xy[0]), float(xy[1])))
     probes.append({"t": event.get("t"), "at": [float(v) for v in xy], "force_n": event.get("force_n"),
                    "collapsibility": c, "region": rid or None})
 

@@ -12,6 +12,7 @@ from terraprobe.terrain.collapsibility import (
     check_collapsibility,
     collapsibility,
     fuse_probe,
+    press_cells,
 )
 from terraprobe.terrain.costmap import Costmap, cost_from_traversability
 from terraprobe.terrain.elevation import HEIGHT_VARIANCE_FLOOR, cell_heights, point_height_variance
@@ -84,6 +85,7 @@ __all__ = [
     "fuse",
     "fuse_into",
     "fuse_probe",
+    "press_cells",
     "geometric_traversability",
     "hierarchical_traversability",
     "inflate",

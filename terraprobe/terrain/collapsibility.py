@@ -20,6 +20,10 @@ from terraprobe.terrain.fusion import fuse_into
 #: Constant measurement variance of one probe's collapsibility (unitless^2); the semantic one is 0.1.
 COLLAPSIBILITY_MEASUREMENT_VARIANCE: float = 0.01
 
+#: Two presses whose collapsibilities differ by no more than this measure the same ground
+#: (fused); further apart, the worse one stands (20 N of force at the paper's F_hard).
+PROBES_AGREE: float = 0.2
+
 
 def collapsibility(f_ext: float, f_hard: float) -> float:
     """Paper Eq. 5: collapsibility in [0, 1] from the measured normal force ``f_ext`` (N) and the
@@ -59,6 +63,18 @@ def fuse_probe(mean: np.ndarray, variance: np.ndarray, cells: np.ndarray, value:
     m, v = mean[cells], variance[cells]
     fuse_into(m, v, value, value_variance)
     mean[cells], variance[cells] = m, v
+
+
+def press_cells(mean: np.ndarray, variance: np.ndarray, cells: np.ndarray, value: float) -> None:
+    """One press's C ``value`` into the ``cells`` (bool mask over the layer views): fused (Eq. 1)
+    where a cell holds nothing yet or a C within :data:`PROBES_AGREE` of it; where it holds one
+    further off, the worse (higher) of the two, with the measurement variance."""
+    with np.errstate(invalid="ignore"):
+        apart = cells & (np.abs(mean - value) > PROBES_AGREE)
+    worst = apart & (mean < value)
+    fuse_probe(mean, variance, cells & ~apart, value)
+    mean[worst] = value
+    variance[apart] = COLLAPSIBILITY_MEASUREMENT_VARIANCE
 
 
 def seed_cells(mean: np.ndarray, variance: np.ndarray, cells: np.ndarray, value: float, value_variance: float,

@@ -15,6 +15,15 @@ from types import MappingProxyType
 CRITICAL_STEP_M: float = 0.045
 
 
+#: How far (m) one press speaks for the ground around it. The paper gives a press's C to its whole
+#: segmented region; but a region is a label, and two patches a few cells apart (a bush on hard
+#: ground beside one over collapsible soil) join into one: a press on the first then "cleared"
+#: the second, and the robot walked in. 2 m covers the generated scenes' 2 m-radius patches
+#: from a press near their edge across most of their width; farther cells of the region are
+#: questionable until a press near them.
+PROBE_COVERAGE_M: float = 2.0
+
+
 @dataclass(frozen=True)
 class GeometryWeights:
     """Algorithm 1, line 7: T = 1 - (w1 G1/c1 + w2 G2/c2), G1 roughness (m), G2 slope (rad),
@@ -33,8 +42,10 @@ class GeometryWeights:
 class MapperConfig:
     """The mapper's parameters: ``semantic_traversability`` (class -> T in [0, 1], paper 4.1:
     plants 0.8, water 0.3), ``questionable`` (classes whose connected cells form regions to
-    probe), ``geometry``, ``lethal_below`` (T at or below it is lethal) and ``local_size`` (m,
-    side of the robot-centred local window)."""
+    probe), ``geometry``, ``lethal_below`` (T at or below it is lethal), ``local_size`` (m,
+    side of the robot-centred local window) and ``probe_coverage`` (m: a press speaks for the
+    region's cells within this distance of its point, :data:`PROBE_COVERAGE_M`; None: for every
+    cell of the region, as the paper assigns one press to its whole segmented region)."""
 
     semantic_traversability: Mapping[str, float] = field(
         default_factory=lambda: MappingProxyType({"plants": 0.8, "water": 0.3}))
@@ -42,3 +53,4 @@ class MapperConfig:
     geometry: GeometryWeights = field(default_factory=GeometryWeights)
     lethal_below: float = 0.2
     local_size: float = 4.0  # m
+    probe_coverage: float | None = PROBE_COVERAGE_M

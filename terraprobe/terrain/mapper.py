@@ -34,8 +34,9 @@ import numpy as np
 from terraprobe.terrain.box import EMPTY, Box
 from terraprobe.terrain.collapsibility import (
     COLLAPSIBILITY_MEASUREMENT_VARIANCE,
+    PROBES_AGREE,
     check_collapsibility,
-    fuse_probe,
+    press_cells,
     seed_cells,
 )
 from terraprobe.terrain.config import MapperConfig
@@ -46,7 +47,7 @@ from terraprobe.terrain.geometry import plane_fit, window_cells
 from terraprobe.terrain.grid import GridGeometry, GridMap
 from terraprobe.terrain.growth import GrowingGrid, MapGrowth, MapMemory, Moved
 from terraprobe.terrain.projection import depth_to_points
-from terraprobe.terrain.regions import GAP_CELLS, Regions
+from terraprobe.terrain.regions import GAP_CELLS, Region, Regions
 from terraprobe.terrain.semantics import (
     class_fractions,
     fuse_semantics,
@@ -62,11 +63,6 @@ _FLOAT_LAYERS = (
     "elevation", "elevation_variance", "slope", "slope_variance", "roughness", "roughness_variance",
     "step", "collapsibility", "collapsibility_variance", "traversability", "traversability_variance",
 )
-
-
-#: Two presses of one region whose collapsibilities differ by no more than this measure the same
-#: ground (fused); further apart, the worse one stands (20 N of force at the paper's F_hard).
-PROBES_AGREE: float = 0.2
 
 
 def _room(window: int) -> int:
@@ -243,13 +239,12 @@ class TerrainMapper:
         self._pending = self._pending.moved(*moved.shift).intersect(whole)
         self._cost = None  # the window changed: rebuild it over the new window on the next call
         self._cost_fresh = False
-        coll, cvar, region = self.map["collapsibility"], self.map["collapsibility_variance"], self.map["region"]
+        region = self.map["region"]
         for box in moved.restored:
             for rid in sorted(self.regions.adopt(box)):  # ids merged away meanwhile: the current ones
                 r = self.regions.region(rid)
                 if r.collapsibility is not None:  # cells that were away inherit the current result
-                    seed_cells(coll[box.slices], cvar[box.slices], region[box.slices] == rid, r.collapsibility,
-                               r.collapsibility_variance, overwrite=True)
+                    self._seed(r, box, region[box.slices] == rid, overwrite=True)
                     self._update_traversability(box)
 
     def _integrate_semantics(self, seg: Segmentation, pixel: np.ndarray, cell: np.ndarray,
@@ -264,9 +259,14 @@ class TerrainMapper:
             fuse_semantics(self.map[layer_name(name)][box.slices], self.map[variance_layer_name(name)][box.slices],
                            fractions[k].reshape(box.shape))
         rim = box.grow(1 + 2 * GAP_CELLS, self.geometry.shape)  # reach old ids across a gap
-        codes = self._region_codes(rim)
-        changed, touched = self.regions.update(codes, rim)
-        dirty = rim.union(changed)
+        return self.relabel(self._region_codes(rim), rim)
+
+    def relabel(self, codes: np.ndarray, box: Box) -> Box:
+        """Relabel the regions over ``box`` from ``codes`` (:meth:`Regions.update`) and give
+        probed regions' results to the cells their presses speak for; returns the box whose
+        traversability must be updated."""
+        changed, touched = self.regions.update(codes, box)
+        dirty = box.union(changed)
         return dirty.union(self._seed_regions(touched, dirty))
 
     def _region_codes(self, box: Box) -> np.ndarray:
@@ -284,7 +284,6 @@ class TerrainMapper:
         """Give probed regions' results to their cells without one (merges: to all their cells)."""
         out = EMPTY
         reseed = self.regions.pop_reseed()
-        coll, cvar = self.map["collapsibility"], self.map["collapsibility_variance"]
         for rid in sorted(ids | reseed):
             if rid not in self.regions:
                 continue
@@ -294,11 +293,46 @@ class TerrainMapper:
             box = (r.box if rid in reseed else r.box.intersect(near)).intersect(Box.full(self.geometry.shape))
             if box.empty:
                 continue
-            cells = self.map["region"][box.slices] == rid
-            seed_cells(coll[box.slices], cvar[box.slices], cells, r.collapsibility,
-                       r.collapsibility_variance, overwrite=rid in reseed)
+            self._seed(r, box, self.map["region"][box.slices] == rid, overwrite=rid in reseed)
             out = out.union(box)
         return out
+
+    def _seed(self, r: Region, box: Box, cells: np.ndarray, overwrite: bool) -> None:
+        """Give probed region ``r``'s result to ``cells`` (bool over ``box``) without one (all
+        of them if ``overwrite``): the region's fused result where a press spoke for the whole
+        region (or ``probe_coverage`` is None); else, per cell, the worst (highest) C of the
+        presses that speak for it (:meth:`_speaks_for`), and nothing where none does."""
+        coll, cvar = self.map["collapsibility"][box.slices], self.map["collapsibility_variance"][box.slices]
+        if self.config.probe_coverage is None or None in r.probes:
+            seed_cells(coll, cvar, cells, r.collapsibility, r.collapsibility_variance, overwrite=overwrite)
+            return
+        target = cells if overwrite else cells & ~np.isfinite(coll)
+        if not target.any():
+            return
+        worst = np.full(box.shape, np.nan, dtype=np.float32)
+        for x, y, c in r.probes:
+            near = target & self._speaks_for(box, (x, y), c)
+            worst[near] = np.fmax(worst[near], c)
+        take = np.isfinite(worst)
+        coll[take] = worst[take]
+        cvar[take] = COLLAPSIBILITY_MEASUREMENT_VARIANCE
+
+    def _speaks_for(self, box: Box, at: tuple[float, float], c: float) -> np.ndarray | bool:
+        """Where (bool over ``box``, or True for every cell) a press of C ``c`` at ``at`` (m)
+        speaks for its region: a press that makes its ground lethal (1 - C at or below
+        ``lethal_below``) for every cell no other press speaks for, as the paper gives it the
+        whole region (believing it costs a detour, never a fall); any other within
+        ``probe_coverage`` of its point (a region is judged walkable only where a press says so)."""
+        if 1.0 - c <= self.config.lethal_below:
+            return True
+        return self._within_coverage(box, at)
+
+    def _within_coverage(self, box: Box, at: tuple[float, float]) -> np.ndarray:
+        """Bool over ``box``: cell centres within ``probe_coverage`` (m) of ``at`` (m)."""
+        geo, radius = self.geometry, float(self.config.probe_coverage)
+        x = geo.origin[0] + (np.arange(box.i0, box.i1) + 0.5) * geo.resolution - at[0]
+        y = geo.origin[1] + (np.arange(box.j0, box.j1) + 0.5) * geo.resolution - at[1]
+        return x[:, None] ** 2 + y[None, :] ** 2 <= radius * radius
 
     def _update_traversability(self, box: Box) -> None:
         if box.empty:
@@ -332,30 +366,44 @@ class TerrainMapper:
         self._cost_fresh = False
 
     # --- probing -----------------------------------------------------------------------------
-    def apply_probe(self, region_id: int, collapsibility: float) -> None:
-        """Give a probe's collapsibility (paper Eq. 5 value in [0, 1]) to every cell of region
-        ``region_id`` with the low constant variance; cells joining the region later inherit it.
+    def apply_probe(self, region_id: int, collapsibility: float, at: tuple[float, float] | None = None) -> None:
+        """Fuse a press's collapsibility (paper Eq. 5 value in [0, 1]) into region ``region_id``.
 
-        A second press that agrees with the region's estimate (within :data:`PROBES_AGREE`) is
-        the same ground measured again and is fused with it (Eq. 1); one that disagrees says the
-        region is not all alike, and the worse (higher) collapsibility wins, on every cell."""
+        The press speaks for the region's cells within ``config.probe_coverage`` (m) of its
+        point ``at`` (m, map frame), now and as the region grows, and, when it makes its ground
+        lethal, also for every cell no other press speaks for; with ``at`` None, or
+        ``probe_coverage`` None, for every cell of the region (the paper's rule). Cells take the
+        low constant variance. A press that agrees with what a cell holds (within
+        :data:`PROBES_AGREE`) is the same ground measured again and is fused with it (Eq. 1);
+        one that disagrees says the ground is not all alike, and the worse (higher) C wins. The
+        region's own result (the report's) follows the same rule."""
         c = check_collapsibility(collapsibility)
         r = self.regions.region(region_id)
         box, cells = self.regions.mask(region_id)
+        whole = at is None or self.config.probe_coverage is None
         coll, cvar = self.map["collapsibility"][box.slices], self.map["collapsibility_variance"][box.slices]
+        if whole:
+            press_cells(coll, cvar, cells, c)
+        else:
+            at = (float(at[0]), float(at[1]))
+            near = cells & self._within_coverage(box, at)
+            press_cells(coll, cvar, near, c)
+            if 1.0 - c <= self.config.lethal_below:  # lethal: also every cell no press speaks for
+                seed_cells(coll, cvar, cells & ~near, c, COLLAPSIBILITY_MEASUREMENT_VARIANCE)
         if r.collapsibility is None:
             mean, var = c, COLLAPSIBILITY_MEASUREMENT_VARIANCE
-            fuse_probe(coll, cvar, cells, c)
         elif abs(c - r.collapsibility) <= PROBES_AGREE:
             m, v = fuse(np.float64(r.collapsibility), np.float64(r.collapsibility_variance), c,
                         COLLAPSIBILITY_MEASUREMENT_VARIANCE)
             mean, var = float(m), float(v)
-            fuse_probe(coll, cvar, cells, c)
         else:
             mean, var = max(c, r.collapsibility), COLLAPSIBILITY_MEASUREMENT_VARIANCE
-            seed_cells(coll, cvar, cells, mean, var, overwrite=True)
-        self.regions.set_probe(region_id, mean, var)
+        self.regions.set_probe(region_id, mean, var, None if whole else (at[0], at[1], c))
         self._update_traversability(box)
+
+    def probed_cells(self) -> np.ndarray:
+        """Bool per cell: a press speaks for it (its ``collapsibility`` is known)."""
+        return np.isfinite(self.map["collapsibility"])
 
     # --- outputs -----------------------------------------------------------------------------
     def costmap(self, footprint_radius_m: float) -> Costmap:
@@ -385,7 +433,7 @@ class TerrainMapper:
         if not out.empty:
             data = out.grow(margin, geo.shape)
             layers = costmap_layers(self.map["traversability"][data.slices], self.map["region"][data.slices],
-                                    self.regions.probed_lut(), rc, self.config.lethal_below)
+                                    np.isfinite(self.map["collapsibility"][data.slices]), rc, self.config.lethal_below)
             inner = out.within(data)
             for dst, src in zip((self._cost.cost, self._cost.lethal, self._cost.unknown, self._cost.questionable),
                                 layers):

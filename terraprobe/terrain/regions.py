@@ -24,7 +24,7 @@ whose in-window cells all vanished is dropped only when none of it lies beyond t
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
@@ -60,6 +60,9 @@ class Region:
     box: Box
     collapsibility: float | None = None  # fused probe result, None until probed
     collapsibility_variance: float | None = None
+    #: Each press's point (x, y; m, map frame) and C, or None for a result given to every cell
+    #: of the region (the mapper's ``probe_coverage`` says how far a point speaks for).
+    probes: list[tuple[float, float, float] | None] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -174,9 +177,13 @@ class Regions:
         out, self._reseed = self._reseed, set()
         return {r for r in out if r in self._regions}
 
-    def set_probe(self, region_id: int, collapsibility: float, variance: float) -> None:
+    def set_probe(self, region_id: int, collapsibility: float, variance: float,
+                  press: tuple[float, float, float] | None = None) -> None:
+        """The region's fused result, and the press that gave it (point x, y in m and its C;
+        None: a result for every cell)."""
         r = self.region(region_id)
         r.collapsibility, r.collapsibility_variance = float(collapsibility), float(variance)
+        r.probes.append(press)
 
     def update(self, codes: np.ndarray, box: Box) -> tuple[Box, set[int]]:
         """Relabel ``box`` from ``codes`` (int array over ``box``: 0 none, k + 1 = ``classes[k]``).
@@ -260,6 +267,7 @@ class Regions:
         self.layer[sl][cells] = target
         new[new == other] = target
         t.box = t.box.union(o.box)
+        t.probes.extend(o.probes)
         if o.collapsibility is not None and (t.collapsibility is None or o.collapsibility > t.collapsibility):
             if t.collapsibility is not None:
                 self._reseed.add(target)  # two results: the higher one now holds for all cells
@@ -298,6 +306,7 @@ class Regions:
             nid = self._new_region(r.cls, boxes[comp - 1])
             nr = self._regions[nid]
             nr.collapsibility, nr.collapsibility_variance = r.collapsibility, r.collapsibility_variance
+            nr.probes = list(r.probes)
             view[lab == comp] = nid
             parts.add(nid)
         whole = EMPTY

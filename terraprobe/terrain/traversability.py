@@ -78,8 +78,9 @@ def costmap_layers(
     """``(cost, lethal, unknown, questionable)`` arrays of the shape of ``traversability``.
 
     lethal: ``T <= lethal_below``, inflated by ``radius_cells``; unknown: ``T`` NaN (cost
-    :data:`UNKNOWN_COST`); questionable: cells of a region (``region`` id > 0) whose ``probed[id]``
-    is False. ``cost`` is ``inf`` on lethal cells, ``cost_from_traversability(T)`` elsewhere.
+    :data:`UNKNOWN_COST`); questionable: cells of a region (``region`` id > 0) no probe speaks
+    for: ``probed`` is either per cell (bool, the shape of ``region``) or per region id (1-D
+    bool, ``probed[id]``). ``cost`` is ``inf`` on lethal cells, ``cost_from_traversability(T)`` elsewhere.
     """
     t = np.asarray(traversability)
     unknown = ~np.isfinite(t)
@@ -88,7 +89,8 @@ def costmap_layers(
     cost = cost_from_traversability(np.where(unknown, 1.0, t))
     cost[unknown] = UNKNOWN_COST
     cost[lethal] = np.inf
-    questionable = (region > 0) & ~probed[region]
+    probed = np.asarray(probed, dtype=bool)
+    questionable = (region > 0) & ~(probed if probed.ndim == 2 else probed[region])
     return cost, lethal, unknown, questionable
 
 

@@ -126,6 +126,47 @@ def test_avoided_region(services):
     assert services.footprint_problem(centre(20, 20)) == f"avoided region {rid} (could not be probed)"
 
 
+def _update_codes(services, codes: np.ndarray) -> None:
+    services.mapper.relabel(codes.astype(np.int8), Box(0, codes.shape[0], 0, codes.shape[1]))
+    services.invalidate()
+
+
+def test_an_avoided_region_that_grows_unprobed_is_avoided_whole(services):
+    codes = np.zeros(services.mapper.map.geometry.shape, dtype=np.int32)
+    codes[24:27, 18:21] = 1
+    _update_codes(services, codes)
+    (rid,) = services.mapper.regions.ids()
+    services.avoid_region(rid, "could not be probed")
+    codes[27:32, 18:21] = 1  # the camera sees more of the same bush: still unknown ground
+    _update_codes(services, codes)
+    assert services.mapper.regions.ids() == [rid]
+    assert services.safety_layer()[31, 20] == AVOIDED
+
+
+def test_an_avoided_speck_merging_into_a_probed_region_stays_a_speck(services):
+    # a probed bush (C = 0, hard ground) and, two cells off it, a 2x2 speck nobody could probe
+    codes = np.zeros(services.mapper.map.geometry.shape, dtype=np.int32)
+    codes[10:30, 10:20] = 1
+    _update_codes(services, codes)
+    (bush,) = services.mapper.regions.ids()
+    services.apply_probe(bush, 0.0, at=(0.75, 0.75))  # 2 m coverage: the whole 2 m x 2 m map
+    codes[10:12, 30:32] = 1  # 11 cells from the bush: a region of its own
+    _update_codes(services, codes)
+    speck = max(services.mapper.regions.ids())
+    assert speck != bush
+    services.avoid_region(speck, "could not be probed")
+    codes[10:12, 20:30] = 1  # a strip of plant labels joins them: one region, the bush's id
+    _update_codes(services, codes)
+    assert services.mapper.regions.ids() == [bush]
+    layer = services.safety_layer()
+    assert (layer[10:12, 30:32] == AVOIDED).all()  # the cells given up on stay given up on
+    assert layer[20, 15] == 0 and layer[11, 25] == 0  # the bush and the strip carry its probe
+    assert services.footprint_problem(centre(20, 15)) is None
+    assert services.footprint_problem(centre(11, 36)) == f"avoided region {bush} (could not be probed)"
+    cm = services.costmap()
+    assert np.isinf(cm.cost[11, 31]) and np.isfinite(cm.cost[20, 15])
+
+
 def test_map_edge_and_outside(services):
     # cells beyond the edge are not tested; a footprint wholly beyond it is
     assert services.footprint_problem(centre(0, 0)) is None

@@ -85,7 +85,7 @@ def mission_runs(tmp_path_factory):
     def get(name: str, *overrides: str) -> Run:
         key = (name, overrides)
         if key not in cache:
-            out = tmp_path_factory.mktemp(name)
+            out = tmp_path_factory.mktemp(Path(name).stem)
             cache[key] = run_mission(name, out, overrides)
         return cache[key]
 

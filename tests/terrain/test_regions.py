@@ -163,3 +163,61 @@ def test_mapper_merge_keeps_oldest_id_and_higher_c(helpers):
     assert mapper.regions.info(1).collapsibility == pytest.approx(0.6)
     reg = mapper.map["region"] == 1
     np.testing.assert_allclose(mapper.map["collapsibility"][reg], 0.6, rtol=1e-6)
+
+
+def _band_mapper(coverage):
+    """A 6 m x 1 m strip of 0.05 m cells (120 x 20) whose cells 0..119 along x all carry plants:
+    one region, relabelled directly (no camera)."""
+    from terraprobe.terrain.config import MapperConfig
+
+    mapper = TerrainMapper(GridGeometry((0.0, 0.0), 0.05, (120, 20)), MapperConfig(probe_coverage=coverage))
+    codes = np.zeros((120, 20), np.int8)
+    codes[:60] = 1  # the first 3 m seen so far
+    mapper.relabel(codes, Box(0, 120, 0, 20))
+    return mapper, codes
+
+
+def test_a_press_speaks_for_the_cells_within_coverage_of_it():
+    mapper, codes = _band_mapper(2.0)
+    (rid,) = mapper.regions.ids()
+    mapper.apply_probe(rid, 0.0, at=(0.5, 0.5))  # hard ground, pressed 0.5 m into the strip
+    coll = mapper.map["collapsibility"]
+    # cell (i, j) has its centre at ((i + .5) .05, (j + .5) .05): within 2 m of (0.5, 0.5) up to
+    # i = 49 on the centre line (x = 2.475 m), fewer cells toward the strip's edges
+    assert np.isfinite(coll[:40]).all() and np.isnan(coll[50:60]).all()
+    assert np.isfinite(coll[49, 9]) and np.isnan(coll[50, 9])
+    assert mapper.costmap(0.0).questionable[50:60].all() and not mapper.costmap(0.0).questionable[:40].any()
+    # the region grows on to x = 6 m: the new cells lie beyond the press's reach
+    codes[60:] = 1
+    mapper.relabel(codes, Box(0, 120, 0, 20))
+    assert mapper.regions.ids() == [rid] and np.isnan(coll[60:]).all()
+    # a second press 1.8 m from the far end reads soft-collapsible ground: C = 0.9 there, the
+    # ground near the first press keeps C = 0, and where both reach the worse reading stands
+    mapper.apply_probe(rid, 0.9, at=(4.2, 0.5))
+    assert coll[5, 9] == 0.0 and coll[110, 9] == pytest.approx(0.9)
+    assert coll[47, 9] == pytest.approx(0.9)  # x = 2.375 m: 1.875 m from the first press, 1.825 from the second
+    assert mapper.regions.info(rid).collapsibility == pytest.approx(0.9)  # disagreeing presses: the worse
+    assert np.isfinite(coll).all()  # every cell of the strip is now within 2 m of a press
+
+
+def test_without_coverage_a_press_speaks_for_the_whole_region():
+    mapper, codes = _band_mapper(None)
+    (rid,) = mapper.regions.ids()
+    mapper.apply_probe(rid, 0.3, at=(0.5, 0.5))
+    codes[60:] = 1
+    mapper.relabel(codes, Box(0, 120, 0, 20))
+    np.testing.assert_allclose(mapper.map["collapsibility"], 0.3, rtol=1e-6)
+
+
+def test_a_press_that_finds_lethal_ground_speaks_for_every_cell_no_other_press_covers():
+    mapper, codes = _band_mapper(2.0)
+    (rid,) = mapper.regions.ids()
+    mapper.apply_probe(rid, 0.0, at=(0.5, 0.5))  # hard near x = 0.5 m
+    mapper.apply_probe(rid, 0.95, at=(2.2, 0.5))  # collapsible near x = 2.2 m: 1 - C = 0.05 <= 0.2
+    coll = mapper.map["collapsibility"]
+    assert coll[2, 9] == 0.0  # x = 0.125 m: 2.08 m from the second press, ground the first one cleared
+    assert coll[30, 9] == pytest.approx(0.95)  # within both: the worse stands
+    assert coll[59, 0] == pytest.approx(0.95)  # beyond both reaches: the lethal reading, not unknown
+    codes[60:] = 1  # the region grows: its new cells, which no press reaches, are lethal too
+    mapper.relabel(codes, Box(0, 120, 0, 20))
+    assert np.allclose(coll[60:], 0.95)
