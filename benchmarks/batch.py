@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from terraprobe.benchmarks.policies import BATCH_OVERRIDES, policy_overrides
+from terraprobe.expectations import unmet_expectations
 from terraprobe.report import Outcome
 
 #: m: a questionable patch whose area comes this close to the walked trajectory was "met" (the
@@ -128,7 +129,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             "path_m": report["distance_m"], "probes": len(report["probes"]),
             "regions_met": _met(np.asarray(runner.trajectory), areas), "probe_time_s": round(probing, 2),
             "mission_time_s": report["sim_time_s"], "safety_violations": len(report["safety_violations"]),
-            "reason": report["reason"],
+            "reason": report["reason"], "unmet": unmet_expectations(loaded.mission, report),
         })
     except Exception as exc:  # a broken run is a row, never a broken batch
         row["outcome"] = "error"
@@ -284,7 +285,8 @@ def _blank_row(spec: RunSpec) -> dict[str, Any]:
     return {"scenario": spec.scenario, "policy": spec.policy, "seed": spec.seed, "outcome": "error",
             "expected": spec.expected, "falls": 0, "entered_lethal": [], "path_m": 0.0,
             "oracle_path_m": spec.oracle_path_m, "probes": 0, "regions_met": 0, "probe_time_s": 0.0,
-            "mission_time_s": 0.0, "safety_violations": 0, "wall_time_s": 0.0, "reason": "", "error": None}
+            "mission_time_s": 0.0, "safety_violations": 0, "wall_time_s": 0.0, "reason": "", "error": None,
+            "unmet": []}
 
 
 def _error_row(spec: RunSpec, reason: str, trace: str, wall: float) -> dict[str, Any]:

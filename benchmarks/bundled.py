@@ -29,12 +29,68 @@ def run_mission(name: str, out_dir: Path, tree: str | None = None, registry=None
     return report, unmet
 
 
+def matrix_specs(names: list[str], segmenters: list[str], seeds: list[int], out_dir: Path,
+                 wall_limit_s: float) -> list:
+    """One batch run per (mission, segmenter, seed): the mission file with
+    ``plugins.segmenter.use`` and ``seed`` set, named ``<mission>``, policy ``<segmenter>``."""
+    from terraprobe.benchmarks.batch import RunSpec
+    from terraprobe.loader import find_mission
+
+    specs = []
+    for name in names:
+        path = str(find_mission(name))
+        stem = Path(path).stem
+        for seg in segmenters:
+            for seed in seeds:
+                specs.append(RunSpec(scenario=stem, mission_path=path, policy=seg, seed=seed, oracle_path_m=None,
+                                     expected="", out_dir=str(out_dir / "runs" / f"{stem}-{seg}-{seed}"),
+                                     wall_limit_s=wall_limit_s, overrides=(f"plugins.segmenter.use={seg}",)))
+    return specs
+
+
+def run_matrix(args, names: list[str]) -> int:
+    """``bench missions --segmenters A,B --seeds 0,1,2``: every mission under every segmenter
+    and seed, against its ``expect:`` (a batch: ``--workers``, ``--resume``, runs.jsonl)."""
+    from terraprobe.benchmarks.batch import run_batch
+
+    segmenters = [s.strip() for s in args.segmenters.split(",") if s.strip()]
+    seeds = [int(s) for s in (args.seeds or "0").split(",") if s.strip()]
+    out = Path(args.out)
+    specs = matrix_specs(names, segmenters, seeds, out, args.wall_limit)
+    rows = run_batch(specs, out, workers=args.workers, resume=args.resume, progress=not args.json)
+    rows.sort(key=lambda r: (r["scenario"], r["policy"], int(r["seed"])))
+    met = [r for r in rows if r["outcome"] != "error" and not r.get("unmet")]
+    summary = {
+        "runs": len(rows), "as_expected": len(met), "falls": sum(r["falls"] for r in rows),
+        "safety_violations": sum(r["safety_violations"] for r in rows),
+        "errors": sum(r["outcome"] == "error" for r in rows),
+        "missions": [{k: r.get(k) for k in ("scenario", "policy", "seed", "outcome", "falls", "safety_violations",
+                                            "probes", "mission_time_s", "unmet", "reason")} for r in rows],
+    }
+    (out / "matrix.json").write_text(json.dumps(summary, indent=1))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        for r in rows:
+            unmet = r.get("unmet") or ([r["reason"]] if r["outcome"] == "error" else [])
+            mark = "ok " if not unmet else "MISS"
+            print(f"{mark} {r['scenario']:<24} {r['policy']:<8} seed {int(r['seed']):<3} {r['outcome']:<8} falls {r['falls']}  "
+                  f"violations {r['safety_violations']}  probes {r['probes']}  sim {r['mission_time_s']:6.1f} s")
+            for line in unmet:
+                print(f"     - {line}")
+        print(f"\n{len(met)}/{len(rows)} as expected, {summary['falls']} falls, {summary['safety_violations']} safety violations"
+              f" -> {out / 'matrix.json'}")
+    return 0 if len(met) == len(rows) else 1
+
+
 def run_missions(args) -> int:
     from terraprobe.loader import bundled_missions
     from terraprobe.plugin_manager import load_registry
 
-    registry = load_registry()
     names = args.missions or list(bundled_missions())
+    if getattr(args, "segmenters", None):
+        return run_matrix(args, names)
+    registry = load_registry()
     rows = []
     for name in names:
         report, unmet = run_mission(name, Path(args.out) / Path(name).stem, args.tree, registry)

@@ -64,6 +64,10 @@ def build_parser() -> argparse.ArgumentParser:
     bm.add_argument("--tree", default=None, help="run every mission with this registered tree")
     bm.add_argument("--json", action="store_true", help="print JSON")
     bm.add_argument("--out", default=None, help="output folder (default: out/bench-missions, or out/bench-<family>-<seed> with --generate)")
+    bm.add_argument("--segmenters", default=None, metavar="A,B",
+                    help="run every mission under each of these segmenters (plugins.segmenter.use) and each of --seeds, "
+                         "as a batch (--workers, --resume), against its expect: section; writes runs.jsonl and matrix.json")
+    bm.add_argument("--seeds", default=None, metavar="0,1,2", help="mission seeds for --segmenters (default 0)")
     gen_opts = bm.add_argument_group("generated batches")
     gen_opts.add_argument("--generate", type=int, default=None, metavar="N", help="generate N scenarios and run them under the policies")
     gen_opts.add_argument("--policies", default=None, help="comma-separated policies (default: default,vision-only,geometry-only,periodic,oracle)")
@@ -253,7 +257,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from terraprobe.benchmarks.bundled import run_missions
 
     args.out = args.out or "out/bench-missions"
-    return run_missions(args)
+    if args.segmenters and args.tree:
+        print("terraprobe bench missions: --segmenters takes no --tree", file=sys.stderr)
+        return EXIT_INVALID
+    try:
+        return run_missions(args)
+    except (ValueError, FileExistsError, MissionError) as exc:
+        print(f"terraprobe bench missions: {exc}", file=sys.stderr)
+        return EXIT_INVALID
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

@@ -21,7 +21,7 @@ import pydantic
 from terraprobe.components import validate_params
 from terraprobe.diagnostics import Locator, Problem, describe, dotted, model_at, pydantic_problems
 from terraprobe.errors import MissionError
-from terraprobe.schema import Mission
+from terraprobe.schema import Mission, Plugins
 from terraprobe.trees import validate_tree
 from terraprobe.yaml_safe import YamlProblem, load_yaml
 
@@ -121,6 +121,9 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str], locator: Loc
                         swapped.add(str(parts[1]))
                     target[piece] = value
                 else:
+                    if piece not in target and len(parts) == 2 and parts[0] == "plugins" and piece in Plugins.model_fields:
+                        # plugins.KIND.with.KEY on a kind the file leaves to its default: that plugin's
+                        target[piece] = {"use": Plugins.model_fields[piece].default_factory().use}
                     target = target.setdefault(piece, {})
             else:
                 problems.append(Problem(label, 1, dotted(parts), f"expected a mapping to set {piece!r} in, found {describe(target)}"))

@@ -383,3 +383,9 @@ def test_swapping_a_plugin_drops_the_old_plugins_parameters():
     assert kept.plugins.force_sensor.with_ == {"noise_std": 1.5}
     given = load_mission("plants-on-soft-soil", ["plugins.force_sensor.use=other", "plugins.force_sensor.with.x=1"], None).mission
     assert given.plugins.force_sensor.with_ == {"x": 1}
+
+
+def test_a_parameter_for_a_plugin_the_file_leaves_to_its_default():
+    # plants-on-soft-soil names no rig: the override sets a parameter of the default one (pybullet)
+    mission = load_mission("plants-on-soft-soil", ["plugins.rig.with.camera_processes=0"], None).mission
+    assert mission.plugins.rig.use == "pybullet" and mission.plugins.rig.with_ == {"camera_processes": 0}
