@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import MissionBehaviour, Status
@@ -192,15 +193,30 @@ class RetractArm(MissionBehaviour):
         return Status.RUNNING
 
 
-class AvoidRegion(MissionBehaviour):
-    """Mark ``region`` to be avoided (lethal) when it could not be probed (SUCCESS)."""
+class AvoidParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    #: m: while the region's nearest cell no press speaks for lies farther than this from the
+    #: robot, give up later, not now (FAILURE): the camera has seen little of it yet, and the
+    #: robot walks on until the footprint check stops it before that ground, where a probe
+    #: point may fit. None: give up at once, wherever the region lies
+    defer_beyond: float | None = Field(None, gt=0, le=50)
 
+
+class AvoidRegion(MissionBehaviour):
+    """Mark ``region`` to be avoided (lethal) when it could not be probed (SUCCESS); FAILURE,
+    region untouched, while its unprobed ground lies beyond ``defer_beyond`` m."""
+
+    Params = AvoidParams
     reads = ("region", "target", "probe")
 
     def update(self) -> Status:
         rid = self.current_region()
         if rid is None:
             return self.fail("no region")
+        if self.params.defer_beyond is not None:
+            distance = self._unprobed_distance(rid)
+            if distance > self.params.defer_beyond:
+                return self.fail(f"region {rid}: its unprobed ground is {distance:.1f} m away: closer first")
         probe = self.get("probe")
         why = "could not be probed"
         if probe is not None and probe.get("region_id") == rid and not probe.get("valid", True):
@@ -208,3 +224,13 @@ class AvoidRegion(MissionBehaviour):
         self.services.avoid_region(rid, why)
         self.services.event(f"region {rid} {why}: avoided")
         return Status.SUCCESS
+
+    def _unprobed_distance(self, rid: int) -> float:
+        """m from the robot to the nearest cell of region ``rid`` no press speaks for (inf: none)."""
+        mapper = self.services.mapper
+        ij = mapper.regions.cell_indices(rid)
+        ij = ij[~mapper.probed_cells()[ij[:, 0], ij[:, 1]]]
+        if len(ij) == 0:
+            return math.inf
+        d = mapper.map.geometry.cell_to_world(ij) - self.services.rig.state().pose.xy
+        return float(np.sqrt(np.einsum("ij,ij->i", d, d).min()))

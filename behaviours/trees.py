@@ -14,6 +14,12 @@ from __future__ import annotations
 from typing import Any
 
 
+#: m: the default tree gives up on a region only once its unprobed ground is this close: the
+#: arm's reach (0.7 m) and the footprint (0.3 m) plus 0.5 m, about where the footprint check
+#: stops the robot before it. Farther, the camera has seen little of it and a stand may yet fit.
+DEFER_GIVE_UP_M = 1.5
+
+
 def _retries(context: Any) -> int:
     """``probing.retries`` of the mission the tree is built for (2 without one)."""
     mission = getattr(context, "mission", None)
@@ -49,7 +55,8 @@ def _probing(timeout_s: float = 20.0, retries: int = 2) -> dict[str, Any]:
                             "resume",
                         ],
                     },
-                    {"sequence": "give-up", "children": ["retract-arm", "avoid-region", "resume"]},
+                    {"sequence": "give-up", "children": [
+                        "retract-arm", {"behaviour": "avoid-region", "with": {"defer_beyond": DEFER_GIVE_UP_M}}, "resume"]},
                 ],
             },
         ],

@@ -209,11 +209,12 @@ class MissionServices:
 
     def avoided_mask(self) -> np.ndarray:
         """Boolean grid of the questionable cells to avoid because the tree gave up on their
-        region: the cells no press spoke for when it gave up, and, as the region grows, every
-        cell of it no press speaks for (the give-up stands for ground still unknown; all of it
-        where a press spoke for the whole region). A press speaks for its own ground, not for
-        cells nobody could probe: one unreachable speck that joins a probed bush does not make
-        the ground the bush's press cleared lethal."""
+        region: the cells no press spoke for when it gave up; and, while no press has spoken
+        for any of the region (or one spoke for all of it), every cell it grows to (the give-up
+        stands for ground still unknown). Cells of a partly pressed region seen later are left
+        to ``detect-questionable``: a press may reach them from a stand the first try had not.
+        A press speaks for its own ground, not for cells nobody could probe: an unreachable speck
+        that joins a probed bush does not make the ground the bush's press cleared lethal."""
         region = self.mapper.map["region"]
         regions = self.mapper.regions
         ids = [r for r in {regions.resolve(r) for r in self.avoid_regions} if r is not None]
@@ -221,8 +222,6 @@ class MissionServices:
         mask = self.avoided & (region > 0)
         if whole:
             mask |= np.isin(region, whole)
-        if len(whole) < len(ids):
-            mask |= np.isin(region, [r for r in ids if r not in whole]) & ~self.mapper.probed_cells()
         return mask
 
     def apply_probe(self, region_id: int, collapsibility: float, at: tuple[float, float] | None = None) -> None:

@@ -183,3 +183,26 @@ def test_the_layer_is_cached_until_invalidated(services):
     assert services.footprint_problem(centre(20, 20)) is None  # the cached layer
     services.invalidate()
     assert services.footprint_problem(centre(20, 20)) == "lethal ground"
+
+
+def test_giving_up_waits_until_the_unprobed_ground_is_near(services):
+    import py_trees
+
+    from terraprobe.behaviours.probing import AvoidRegion
+    from terraprobe.plugins_api import PluginContext
+
+    rid = _plant_region(services)  # cells (24..29, 18..22); the robot stands at (1.9, 1.9)
+    ns = "/mission/test-avoid"
+    context = PluginContext(mission=services.mission, services=services, blackboard=ns)
+    writer = py_trees.blackboard.Client(name="writer", namespace=ns)
+    writer.register_key("region", access=py_trees.common.Access.WRITE)
+    writer.region = rid
+    # nearest region cell centre (1.475, 1.125): 0.884 m from the robot
+    far = AvoidRegion("give-up-later", {"defer_beyond": 0.8}, context)
+    assert far.update() == py_trees.common.Status.FAILURE
+    assert far.feedback_message == f"region {rid}: its unprobed ground is 0.9 m away: closer first"
+    assert services.avoid_regions == {}
+    near = AvoidRegion("give-up-now", {"defer_beyond": 0.9}, context)
+    assert near.update() == py_trees.common.Status.SUCCESS
+    assert services.avoid_regions == {rid: "could not be probed"}
+    py_trees.blackboard.Blackboard.clear()
