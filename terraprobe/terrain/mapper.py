@@ -301,7 +301,10 @@ class TerrainMapper:
         """Give probed region ``r``'s result to ``cells`` (bool over ``box``) without one (all
         of them if ``overwrite``): the region's fused result where a press spoke for the whole
         region (or ``probe_coverage`` is None); else, per cell, the worst (highest) C of the
-        presses that speak for it (:meth:`_speaks_for`), and nothing where none does."""
+        presses within ``probe_coverage`` of it; where none is, the worst press that made its
+        ground lethal (1 - C at or below ``lethal_below``: believing it costs a detour, never a
+        fall), as the paper gives a press the whole region; and nothing where there is neither
+        (a region is judged walkable only where a press says so)."""
         coll, cvar = self.map["collapsibility"][box.slices], self.map["collapsibility_variance"][box.slices]
         if self.config.probe_coverage is None or None in r.probes:
             seed_cells(coll, cvar, cells, r.collapsibility, r.collapsibility_variance, overwrite=overwrite)
@@ -311,21 +314,14 @@ class TerrainMapper:
             return
         worst = np.full(box.shape, np.nan, dtype=np.float32)
         for x, y, c in r.probes:
-            near = target & self._speaks_for(box, (x, y), c)
+            near = target & self._within_coverage(box, (x, y))
             worst[near] = np.fmax(worst[near], c)
+        lethal = [c for _, _, c in r.probes if 1.0 - c <= self.config.lethal_below]
+        if lethal:
+            worst[target & np.isnan(worst)] = max(lethal)
         take = np.isfinite(worst)
         coll[take] = worst[take]
         cvar[take] = COLLAPSIBILITY_MEASUREMENT_VARIANCE
-
-    def _speaks_for(self, box: Box, at: tuple[float, float], c: float) -> np.ndarray | bool:
-        """Where (bool over ``box``, or True for every cell) a press of C ``c`` at ``at`` (m)
-        speaks for its region: a press that makes its ground lethal (1 - C at or below
-        ``lethal_below``) for every cell no other press speaks for, as the paper gives it the
-        whole region (believing it costs a detour, never a fall); any other within
-        ``probe_coverage`` of its point (a region is judged walkable only where a press says so)."""
-        if 1.0 - c <= self.config.lethal_below:
-            return True
-        return self._within_coverage(box, at)
 
     def _within_coverage(self, box: Box, at: tuple[float, float]) -> np.ndarray:
         """Bool over ``box``: cell centres within ``probe_coverage`` (m) of ``at`` (m)."""

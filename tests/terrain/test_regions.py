@@ -221,3 +221,18 @@ def test_a_press_that_finds_lethal_ground_speaks_for_every_cell_no_other_press_c
     codes[60:] = 1  # the region grows: its new cells, which no press reaches, are lethal too
     mapper.relabel(codes, Box(0, 120, 0, 20))
     assert np.allclose(coll[60:], 0.95)
+
+
+def test_cells_joining_later_near_a_walkable_press_keep_its_reading_beside_a_lethal_one():
+    mapper, codes = _band_mapper(2.0)
+    (rid,) = mapper.regions.ids()
+    codes[:, 10:] = 0  # the strip's upper half is not seen yet
+    mapper.relabel(codes, Box(0, 120, 0, 20))
+    mapper.apply_probe(rid, 0.0, at=(0.5, 0.25))  # hard near x = 0.5 m
+    mapper.apply_probe(rid, 1.0, at=(2.8, 0.25))  # a pit near x = 2.8 m (2.3 m from the first)
+    codes[:60, 10:] = 1  # the upper half of the first 3 m comes into view
+    mapper.relabel(codes, Box(0, 120, 0, 20))
+    coll = mapper.map["collapsibility"]
+    assert coll[10, 15] == 0.0  # (0.525, 0.775): 0.53 m from the hard press, 2.34 m from the pit
+    assert coll[55, 15] == 1.0  # (2.775, 0.775): within the pit press's reach
+    assert coll[45, 19] == 1.0  # (2.275, 0.975): 1.92 m from the first press, 0.9 m from the pit: the worse
