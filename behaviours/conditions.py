@@ -52,7 +52,5 @@ class RegionUnprobed(MissionBehaviour):
         rid = self.current_region()
         if rid is None:
             return self.fail("no region")
-        mapper = self.services.mapper
-        ij = mapper.regions.cell_indices(rid)
-        known = bool(mapper.probed_cells()[ij[:, 0], ij[:, 1]].all())
+        known = len(self.services.mapper.unprobed_cells(rid)) == 0
         return self.fail(f"region {rid} already probed") if known else Status.SUCCESS

@@ -190,13 +190,6 @@ def _ahead_of(path: Path, start: tuple[float, float]) -> tuple[int, np.ndarray] 
     return k, rest
 
 
-def _unprobed_cells(mapper, rid: int) -> np.ndarray:
-    """(N, 2) centres (m) of the cells of region ``rid`` no press speaks for yet."""
-    ij = mapper.regions.cell_indices(rid)
-    ij = ij[~mapper.probed_cells()[ij[:, 0], ij[:, 1]]]
-    return mapper.map.geometry.cell_to_world(ij)
-
-
 class SelectProbePoint(MissionBehaviour):
     """The probe planner's point for ``region`` among its cells no press speaks for yet
     (writes ``target``); FAILURE when none fits."""
@@ -209,7 +202,7 @@ class SelectProbePoint(MissionBehaviour):
         rid = self.current_region()
         if rid is None:
             return self.fail("no region to probe")
-        cells = _unprobed_cells(services.mapper, rid)
+        cells = services.mapper.map.geometry.cell_to_world(services.mapper.unprobed_cells(rid))
         if len(cells) == 0:
             return self.fail(f"region {rid}: every cell already probed")
         reach = tuple(services.mission.probing.reach)

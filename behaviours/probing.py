@@ -228,8 +228,7 @@ class AvoidRegion(MissionBehaviour):
     def _unprobed_distance(self, rid: int) -> float:
         """m from the robot to the nearest cell of region ``rid`` no press speaks for (inf: none)."""
         mapper = self.services.mapper
-        ij = mapper.regions.cell_indices(rid)
-        ij = ij[~mapper.probed_cells()[ij[:, 0], ij[:, 1]]]
+        ij = mapper.unprobed_cells(rid)
         if len(ij) == 0:
             return math.inf
         d = mapper.map.geometry.cell_to_world(ij) - self.services.rig.state().pose.xy

@@ -120,9 +120,9 @@ class MissionServices:
 
     def _follow_map(self) -> None:
         """A growing map moved its window (the geometry changed): move ``stood_on``, ``blind``
-        and ``avoided`` with it, cell values at the same world positions (cells that left the window are
-        forgotten: ground stood on there is observed too, and ground found blind is found again),
-        and forget what was derived from the old window."""
+        and ``avoided`` with it, cell values at the same world positions (cells that left the
+        window are forgotten: ground stood on there is observed too, and ground found blind is
+        found again), and forget what was derived from the old window."""
         geo = self.mapper.map.geometry
         if geo == self._geometry:
             return
@@ -200,10 +200,9 @@ class MissionServices:
         self._follow_map()
         self.avoid_regions[region_id] = why
         if region_id in self.mapper.regions:
-            cells = self.mapper.regions.cell_indices(region_id)
-            unprobed = ~self.mapper.probed_cells()[cells[:, 0], cells[:, 1]]
-            if unprobed.any():  # the cells the give-up is about: those no press spoke for
-                cells = cells[unprobed]
+            cells = self.mapper.unprobed_cells(region_id)  # the cells the give-up is about
+            if len(cells) == 0:  # a region a press spoke for everywhere: all of it
+                cells = self.mapper.regions.cell_indices(region_id)
             self.avoided[cells[:, 0], cells[:, 1]] = True
         self.revise()
 

@@ -401,6 +401,11 @@ class TerrainMapper:
         """Bool per cell: a press speaks for it (its ``collapsibility`` is known)."""
         return np.isfinite(self.map["collapsibility"])
 
+    def unprobed_cells(self, region_id: int) -> np.ndarray:
+        """(N, 2) int indices of the cells of region ``region_id`` no press speaks for."""
+        ij = self.regions.cell_indices(region_id)
+        return ij[~np.isfinite(self.map["collapsibility"][ij[:, 0], ij[:, 1]])]
+
     # --- outputs -----------------------------------------------------------------------------
     def costmap(self, footprint_radius_m: float) -> Costmap:
         """The costmap for a robot of footprint radius ``footprint_radius_m`` (m).
