@@ -163,13 +163,6 @@ class Regions:
         out[ok] = self.layer[ij[ok, 0], ij[ok, 1]]
         return int(out[0]) if pts.ndim == 1 else out
 
-    def probed_lut(self) -> np.ndarray:
-        """Bool array indexed by id: whether that region has a probe result (index 0: False)."""
-        lut = np.zeros(self._next_id, dtype=bool)
-        for rid, r in self._regions.items():
-            lut[rid] = r.collapsibility is not None
-        return lut
-
     # --- updates -----------------------------------------------------------------------------
     def pop_reseed(self) -> set[int]:
         """Ids of regions whose probe result changed by a merge since the last call (their cells

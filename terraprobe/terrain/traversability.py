@@ -78,9 +78,9 @@ def costmap_layers(
     """``(cost, lethal, unknown, questionable)`` arrays of the shape of ``traversability``.
 
     lethal: ``T <= lethal_below``, inflated by ``radius_cells``; unknown: ``T`` NaN (cost
-    :data:`UNKNOWN_COST`); questionable: cells of a region (``region`` id > 0) no probe speaks
-    for: ``probed`` is either per cell (bool, the shape of ``region``) or per region id (1-D
-    bool, ``probed[id]``). ``cost`` is ``inf`` on lethal cells, ``cost_from_traversability(T)`` elsewhere.
+    :data:`UNKNOWN_COST`); questionable: cells of a region (``region`` id > 0) no press speaks
+    for (``probed``, bool per cell). ``cost`` is ``inf`` on lethal cells,
+    ``cost_from_traversability(T)`` elsewhere.
     """
     t = np.asarray(traversability)
     unknown = ~np.isfinite(t)
@@ -89,8 +89,7 @@ def costmap_layers(
     cost = cost_from_traversability(np.where(unknown, 1.0, t))
     cost[unknown] = UNKNOWN_COST
     cost[lethal] = np.inf
-    probed = np.asarray(probed, dtype=bool)
-    questionable = (region > 0) & ~(probed if probed.ndim == 2 else probed[region])
+    questionable = (region > 0) & ~np.asarray(probed, dtype=bool)
     return cost, lethal, unknown, questionable
 
 
@@ -106,7 +105,7 @@ def costmap_from_traversability(
     if region is None:
         region = np.zeros(geometry.shape, dtype=np.int32)
     if probed is None:
-        probed = np.zeros(int(region.max()) + 1, dtype=bool)
+        probed = np.zeros(geometry.shape, dtype=bool)
     cost, lethal, unknown, questionable = costmap_layers(
         traversability, region, probed, footprint_radius_m / geometry.resolution, lethal_below)
     return Costmap(geometry, cost, lethal, unknown, questionable)

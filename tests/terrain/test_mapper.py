@@ -138,9 +138,9 @@ def test_incremental_results_equal_whole_map_results(helpers):
     np.testing.assert_allclose(mapper.map["slope"], full.slope, atol=1e-5, equal_nan=True)
     np.testing.assert_allclose(mapper.map["roughness"], full.roughness, atol=1e-5, equal_nan=True)
     ref = costmap_from_traversability(geo, mapper.map["traversability"], 0.2, 0.2, mapper.map["region"],
-                                      mapper.regions.probed_lut())
+                                      mapper.probed_cells())
     assert cm.lethal.any() and cm.unknown.any() and not cm.unknown.all()
-    assert cm.questionable.any() and mapper.regions.probed_lut().any()  # probed and unprobed regions
+    assert cm.questionable.any() and (mapper.probed_cells() & (mapper.map["region"] > 0)).any()  # probed and unprobed
     for name in ("cost", "lethal", "unknown", "questionable"):
         np.testing.assert_array_equal(getattr(cm, name), getattr(ref, name), err_msg=name)
 

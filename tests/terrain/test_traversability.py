@@ -67,7 +67,7 @@ def test_costmap_masks_and_costs():
     region[2, 2:4] = 1  # an unprobed region
     region[3, 2] = 2  # a probed one
     cm = costmap_from_traversability(geo, t, footprint_radius_m=0.1, lethal_below=0.2, region=region,
-                                     probed=np.array([False, False, True]))
+                                     probed=region == 2)  # per cell: a press spoke for region 2's
     assert cm.unknown[0].all() and cm.cost[0, 0] == UNKNOWN_COST
     assert np.isinf(cm.cost[5, 5]) and np.isinf(cm.cost[5, 6]) and np.isinf(cm.cost[4, 5])  # radius 1 cell
     assert np.isfinite(cm.cost[6, 6])  # sqrt(2) cells away > 1
