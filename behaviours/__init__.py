@@ -13,6 +13,7 @@ def terraprobe_behaviours():
     from terraprobe.behaviours.perception import DetectQuestionable, Perceive
     from terraprobe.behaviours.planning import PlanPath, SelectProbePoint
     from terraprobe.behaviours.probing import AvoidRegion, EstimateCollapsibility, Probe, RetractArm, UpdateMap
+    from terraprobe.behaviours.recovery import BackUp, NoProgress
 
     return {
         "perceive": Perceive,
@@ -29,6 +30,8 @@ def terraprobe_behaviours():
         "resume": Resume,
         "follow-path": FollowPath,
         "stop": Stop,
+        "no-progress": NoProgress,
+        "back-up": BackUp,
         "goal-reached": GoalReached,
         "has-path": HasPath,
         "footprint-safe": FootprintSafe,

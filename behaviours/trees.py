@@ -63,6 +63,13 @@ def _probing(timeout_s: float = 20.0, retries: int = 2) -> dict[str, Any]:
     }
 
 
+#: Nav2's progress checker and back-up recovery: a robot that has not moved 0.5 m in 15 s
+#: (probing and lost frames aside) walks back 0.8 m along its own trail, so the camera sees the
+#: ground before its feet, and tries again; the fourth stall at one place ends ``stuck``.
+RECOVER = {"failure_is_success": "recover-if-stalled", "child": {
+    "sequence": "recover", "memory": True, "children": ["no-progress", "back-up"]}}
+
+
 def _mission(follow: Any, probing: bool, retries: int = 2) -> dict[str, Any]:
     act: list[Any] = [_probing(retries=retries), follow] if probing else [follow]
     return {
@@ -74,6 +81,7 @@ def _mission(follow: Any, probing: bool, retries: int = 2) -> dict[str, Any]:
                 "memory": False,
                 "children": [
                     "perceive",
+                    RECOVER,
                     "plan-path",
                     {"selector": "probe-or-follow", "children": act} if probing else follow,
                 ],
@@ -96,7 +104,7 @@ def cautious_tree(params: Any = None, context: Any = None) -> dict[str, Any]:
     """Never probes and never enters questionable ground: plans around it or ends ``no_path``."""
     tree = _mission("follow-path", probing=False)
     nav = tree["children"][1]["children"]
-    nav.insert(2, {"failure_is_success": "avoid-all", "child": {"sequence": "avoid-questionable", "children": ["detect-questionable", "avoid-region"]}})
+    nav.insert(3, {"failure_is_success": "avoid-all", "child": {"sequence": "avoid-questionable", "children": ["detect-questionable", "avoid-region"]}})
     return tree
 
 
@@ -128,7 +136,7 @@ def oracle_tree(params: Any = None, context: Any = None) -> dict[str, Any]:
     """Plan on the true collapsibility of every region as soon as the map holds it (simulated
     rigs only): the best path a robot with this camera could take, the benchmark's reference."""
     tree = _mission("follow-path", probing=False)
-    tree["children"][1]["children"].insert(1, "reveal-truth")
+    tree["children"][1]["children"].insert(2, "reveal-truth")
     return tree
 
 

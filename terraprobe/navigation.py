@@ -96,3 +96,50 @@ def points_ahead(path: np.ndarray, xy: np.ndarray, distance: float, spacing: flo
         take *= 4
     stops = np.arange(0.0, min(distance, s[-1]) + 1e-9, spacing)
     return np.stack([np.interp(stops, s, part[:, 0]), np.interp(stops, s, part[:, 1])], axis=1)
+
+
+class ProgressChecker:
+    """Nav2's simple progress checker: the robot must move ``radius`` m from where it last
+    made progress within ``allowance`` s of mission time, or it has stalled.
+
+    Time while ``busy`` (probing with the arm out, standing for lost perception) does not
+    count: standing still then is the plan, not a stall.
+    """
+
+    def __init__(self, radius: float = 0.5, allowance: float = 15.0) -> None:
+        self.radius = radius  # m
+        self.allowance = allowance  # s
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the anchor: the next :meth:`check` starts measuring afresh from where it is."""
+        self._anchor: np.ndarray | None = None
+        self._elapsed = 0.0  # s counted since the anchor
+        self._last_t: float | None = None
+
+    def check(self, xy: np.ndarray, t: float, busy: bool = False) -> bool:
+        """Whether the robot at ``xy`` (m) at mission time ``t`` (s) is still making progress."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(2)
+        if self._anchor is None or float(np.linalg.norm(xy - self._anchor)) >= self.radius:
+            self._anchor, self._elapsed, self._last_t = xy.copy(), 0.0, t
+            return True
+        if not busy and self._last_t is not None:
+            self._elapsed += max(t - self._last_t, 0.0)
+        self._last_t = t
+        return self._elapsed < self.allowance
+
+    @property
+    def stalled_for(self) -> float:
+        """Seconds counted since the robot last made progress."""
+        return self._elapsed
+
+
+def trail_back(trail: np.ndarray, distance: float) -> np.ndarray:
+    """The last ``distance`` m of ``trail`` (N, 2; oldest first), newest first: the way back
+    along ground the robot has walked. Shorter when the trail is; empty with fewer than 2 points."""
+    pts = np.asarray(trail, dtype=np.float64).reshape(-1, 2)[::-1]
+    if len(pts) < 2:
+        return np.empty((0, 2))
+    lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    end = int(np.searchsorted(lengths, distance)) + 1
+    return pts[:end]

@@ -158,6 +158,7 @@ class MissionRunner:
             recorder=self.recorder,
             **made,
         )
+        self.services.trail = self.trajectory  # the same list: the runner appends, back-up reads
         context.services = self.services
         root = build_tree(mission.tree, self.registry, context)
         for node in root.iterate():
@@ -375,6 +376,8 @@ class MissionRunner:
             return self.end(Outcome.ABORTED, self.services.abort_reason)
         if status == py_trees.common.Status.SUCCESS and self._goal_distance() <= self.mission.goal.tolerance:
             return self.end(Outcome.REACHED, "goal reached")
+        if self.services.stuck_reason is not None:
+            return self.end(Outcome.STUCK, self.services.stuck_reason)
         if self.services.no_path_reason is not None:
             self._no_path_ticks += 1
             if self._no_path_ticks >= NO_PATH_TICKS:

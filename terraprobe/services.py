@@ -81,6 +81,11 @@ class MissionServices:
     policy: SafetyPolicy = field(default_factory=SafetyPolicy)
     abort_reason: str | None = None
     no_path_reason: str | None = None
+    #: Why the mission is stuck (no progress, recoveries exhausted): the runner ends ``stuck``.
+    stuck_reason: str | None = None
+    #: Map-frame positions (m) of the base after each tick, oldest first (the runner's
+    #: trajectory): the ground the legs have carried the robot over, the way to back up along.
+    trail: list[tuple[float, float]] = field(default_factory=list)
     avoid_regions: dict[int, str] = field(default_factory=dict)  # region id -> why
     events: list[tuple[float, str]] = field(default_factory=list)
     probes: list[dict] = field(default_factory=list)

@@ -1,0 +1,117 @@
+"""Progress and recovery (Nav2's progress checker and back-up): a robot that stalls backs up
+along its own trail and tries again; one that stalls again and again at one place ends the
+mission ``stuck`` with the reason, instead of standing there until ``timeout``."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from terraprobe.behaviours.base import MissionBehaviour, Status
+from terraprobe.navigation import ProgressChecker, pursuit_command, trail_back
+from terraprobe.rig import ArmPhase
+from terraprobe.types import Pose2D
+
+
+class NoProgressParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    radius: float = Field(0.5, gt=0, le=10)  # m the robot must move ...
+    allowance: float = Field(15.0, gt=0, le=600)  # ... within this many s of mission time
+    recoveries: int = Field(3, ge=0, le=100)  # recoveries at one place before the mission is stuck
+
+
+class NoProgress(MissionBehaviour):
+    """SUCCESS when the robot has not moved ``radius`` m in ``allowance`` s (a recovery is due),
+    FAILURE while it makes progress.
+
+    Time with the arm out of its stowed pose or with no fresh frame in the maps does not count,
+    and a new press restarts the clock: probing and waiting for the camera are the plan, not a
+    stall. Stalls within 2 ``radius`` m of the last one count toward ``recoveries``; one more
+    than that ends the mission ``stuck`` (``services.stuck_reason``), naming the last event.
+    """
+
+    Params = NoProgressParams
+
+    def __init__(self, name: str, params, context) -> None:
+        super().__init__(name, params, context)
+        self._checker = ProgressChecker(self.params.radius, self.params.allowance)
+        self._place: np.ndarray | None = None  # where the current series of stalls began (m)
+        self._count = 0
+        self._probes = 0
+
+    def update(self) -> Status:
+        services = self.services
+        params = self.params
+        xy = services.rig.state().pose.xy
+        now = services.now()
+        if len(services.probes) != self._probes:
+            self._probes = len(services.probes)
+            self._checker.reset()
+        last = services.last_frame_stamp
+        blind = last is None or now - last > services.mission.limits.max_frame_age
+        busy = blind or services.rig.arm_status().phase != ArmPhase.STOWED
+        if self._checker.check(xy, now, busy):
+            return self.fail(f"making progress ({self._checker.stalled_for:.1f}/{params.allowance:g} s still)")
+        self._checker.reset()
+        if self._place is None or float(np.linalg.norm(xy - self._place)) > 2 * params.radius:
+            self._place, self._count = np.array(xy, dtype=float), 0
+        self._count += 1
+        stalled = f"moved less than {params.radius:g} m in {params.allowance:g} s at ({xy[0]:.2f}, {xy[1]:.2f})"
+        if self._count > params.recoveries:
+            last_event = services.events[-1][1] if services.events else "none"
+            services.stuck_reason = f"{stalled} after {params.recoveries} recoveries (last event: {last_event})"
+            return self.fail(services.stuck_reason)
+        services.event(f"no progress: {stalled}; recovery {self._count} of {params.recoveries}")
+        self.feedback_message = f"stalled: recovery {self._count} of {params.recoveries}"
+        return Status.SUCCESS
+
+
+class BackUpParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    distance: float = Field(0.8, gt=0, le=10)  # m of its own trail to walk back
+    speed: float = Field(0.15, gt=0, le=2)  # m/s, backwards
+    lookahead: float = Field(0.3, gt=0, le=5)  # m, pure pursuit on the trail
+
+
+class BackUp(MissionBehaviour):
+    """Walk backwards along the robot's own trail (``services.trail``) for ``distance`` m,
+    camera still facing where it stalled (RUNNING, then SUCCESS).
+
+    The trail is ground the legs carried the robot over, the one ground known to bear it; so
+    the way back is not refused for unseen or unprobed cells. Backing off lets the camera see
+    the ground just before the feet, which it cannot see from where the robot stood. FAILURE
+    with no trail to walk, or when the walk takes three times as long as it should.
+    """
+
+    Params = BackUpParams
+
+    def initialise(self) -> None:
+        services = self.services
+        self._path = trail_back(np.asarray(services.trail, dtype=float), self.params.distance)
+        self._since = services.now()
+        self._budget = 3.0 * self.params.distance / self.params.speed + 5.0
+
+    def update(self) -> Status:
+        services = self.services
+        if len(self._path) < 2:
+            services.rig.stop()
+            return self.fail("no trail to back up along")
+        pose = services.rig.state().pose
+        end = self._path[-1]
+        remaining = float(np.linalg.norm(end - pose.xy))
+        if remaining < 0.05:
+            services.rig.stop()
+            self.feedback_message = "backed up"
+            return Status.SUCCESS
+        if services.now() - self._since > self._budget:
+            services.rig.stop()
+            return self.fail(f"backing up took over {self._budget:.0f} s ({remaining:.2f} m left)")
+        # pure pursuit for the robot's rear: the same yaw rate turns both ends alike
+        rear = Pose2D(pose.x, pose.y, pose.yaw + np.pi)
+        forward, yaw_rate = pursuit_command(rear, self._path, self.params.speed, self.params.lookahead)
+        services.rig.set_velocity(-forward, yaw_rate)
+        self.feedback_message = f"backing up: {remaining:.2f} m to go"
+        return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        self.services.rig.stop()

@@ -1,0 +1,186 @@
+"""The progress checker and the back-up recovery (Nav2's), against hand-worked values."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from terraprobe.behaviours.base import Status
+from terraprobe.behaviours.recovery import BackUp, NoProgress
+from terraprobe.navigation import ProgressChecker, trail_back
+from terraprobe.plugins_api import PluginContext
+from terraprobe.rig import ArmPhase
+from terraprobe.types import Pose2D, RobotState
+
+
+def test_still_for_the_allowance_is_a_stall():
+    checker = ProgressChecker(radius=0.5, allowance=15.0)
+    ticks = [checker.check((1.0, 2.0), 0.2 * k) for k in range(76)]  # 0 .. 15.0 s
+    assert all(ticks[:75]) and ticks[75] is False  # 75 ticks of 0.2 s = 15.0 s: not < 15
+
+
+def test_moving_the_radius_restarts_the_clock():
+    checker = ProgressChecker(radius=0.5, allowance=15.0)
+    assert checker.check((0.0, 0.0), 0.0)
+    assert checker.check((0.49, 0.0), 14.0)  # 0.49 m: not yet progress
+    assert checker.check((0.3, 0.4), 14.5)  # 0.5 m from the anchor: progress, anchored here
+    assert checker.stalled_for == 0.0
+    assert checker.check((0.3, 0.4), 29.25)  # 14.75 s since
+    assert not checker.check((0.3, 0.4), 29.5)  # 15.0 s
+
+
+def test_busy_time_does_not_count():
+    checker = ProgressChecker(radius=0.5, allowance=15.0)
+    checker.check((0.0, 0.0), 0.0)
+    assert checker.check((0.0, 0.0), 10.0)  # 10 s still
+    assert checker.check((0.0, 0.0), 30.0, busy=True)  # 20 s probing: not counted
+    assert checker.stalled_for == pytest.approx(10.0)
+    assert checker.check((0.0, 0.0), 34.9)  # 14.9 s counted
+    assert not checker.check((0.0, 0.0), 35.0)
+
+
+def test_trail_back_takes_the_last_metres_newest_first():
+    trail = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]])
+    np.testing.assert_array_equal(trail_back(trail, 1.5), [[3, 0], [2, 0], [1, 0]])
+    np.testing.assert_array_equal(trail_back(trail, 1.0), [[3, 0], [2, 0]])
+    np.testing.assert_array_equal(trail_back(trail, 9.0), trail[::-1])
+    assert trail_back(trail[:1], 1.0).shape == (0, 2)
+
+
+class _Rig:
+    def __init__(self, xy=(0.0, 0.0), yaw=0.0) -> None:
+        self.xy, self.yaw, self.time = xy, yaw, 0.0
+        self.command = None
+        self.phase = ArmPhase.STOWED
+
+    def state(self) -> RobotState:
+        return RobotState(Pose2D(*self.xy, self.yaw), 0.45, 0.0, 0.0, 0.0, self.time)
+
+    def arm_status(self):
+        return SimpleNamespace(phase=self.phase)
+
+    def set_velocity(self, forward: float, yaw_rate: float) -> None:
+        self.command = (forward, yaw_rate)
+
+    def stop(self) -> None:
+        self.command = (0.0, 0.0)
+
+
+def _services(rig: _Rig, trail=()) -> SimpleNamespace:
+    services = SimpleNamespace(rig=rig, probes=[], events=[], stuck_reason=None, trail=list(trail),
+                               mission=SimpleNamespace(limits=SimpleNamespace(max_frame_age=1.0)))
+    services.now = lambda: rig.time
+    services.event = lambda text: services.events.append((rig.time, text))
+    services.last_frame_stamp = 0.0
+    return services
+
+
+def _tick(behaviour, services, t: float) -> Status:
+    services.rig.time = t
+    services.last_frame_stamp = t  # frames keep coming
+    behaviour.tick_once()
+    return behaviour.status
+
+
+def _no_progress(services, **params) -> NoProgress:
+    node = NoProgress("no-progress", params, PluginContext(mission=None, services=services))
+    node.setup()
+    return node
+
+
+def test_a_stall_calls_for_a_recovery_and_the_fourth_at_one_place_is_stuck():
+    rig = _Rig((2.0, 1.0))
+    services = _services(rig)
+    node = _no_progress(services, radius=0.5, allowance=15.0, recoveries=3)
+    t = 0.0
+    outcomes = []
+    for _ in range(4):  # each stall: 15 s standing, then the next series starts from a fresh anchor
+        start = t
+        while _tick(node, services, t) == Status.FAILURE and services.stuck_reason is None:
+            t = round(t + 0.2, 6)
+        outcomes.append((round(t - start, 6), node.status))
+        t = round(t + 0.2, 6)
+    assert [o[0] for o in outcomes] == [15.0, 15.0, 15.0, 15.0]
+    assert [o[1] for o in outcomes] == [Status.SUCCESS] * 3 + [Status.FAILURE]
+    assert [e for _, e in services.events] == [
+        f"no progress: moved less than 0.5 m in 15 s at (2.00, 1.00); recovery {k} of 3" for k in (1, 2, 3)]
+    assert services.stuck_reason.startswith("moved less than 0.5 m in 15 s at (2.00, 1.00) after 3 recoveries")
+
+
+def test_stalls_at_new_places_start_a_new_count():
+    rig = _Rig((0.0, 0.0))
+    services = _services(rig)
+    node = _no_progress(services, radius=0.5, allowance=1.0, recoveries=1)
+    for k in range(3):  # three stalls, each 2 m from the last: never stuck
+        rig.xy = (2.0 * k, 0.0)
+        statuses = [_tick(node, services, 10.0 * k + 0.2 * i) for i in range(6)]
+        assert Status.SUCCESS in statuses
+    assert services.stuck_reason is None
+
+
+def test_probing_and_lost_frames_are_not_stalls():
+    rig = _Rig()
+    services = _services(rig)
+    node = _no_progress(services, radius=0.5, allowance=15.0)
+    rig.phase = ArmPhase.PRESSING
+    assert all(_tick(node, services, 0.2 * k) == Status.FAILURE for k in range(200))  # 40 s probing
+    rig.phase = ArmPhase.STOWED
+    for k in range(200):  # 40 s with the newest frame 5 s old
+        rig.time = 40.0 + 0.2 * k
+        services.last_frame_stamp = 35.0
+        node.tick_once()
+        assert node.status == Status.FAILURE
+    services.probes.append({})  # a press: the clock starts again
+    assert _tick(node, services, 80.0) == Status.FAILURE
+    assert _tick(node, services, 94.9) == Status.FAILURE
+    assert _tick(node, services, 95.0) == Status.SUCCESS
+
+
+def _back_up(services, **params) -> BackUp:
+    node = BackUp("back-up", params, PluginContext(mission=None, services=services))
+    node.setup()
+    return node
+
+
+def test_back_up_walks_backwards_along_the_trail():
+    # walked from (0, 0) to (1, 0) facing +x: backing up moves -x, heading kept (rear on the trail)
+    rig = _Rig((1.0, 0.0), yaw=0.0)
+    services = _services(rig, [(0.1 * k, 0.0) for k in range(11)])
+    node = _back_up(services, distance=0.8, speed=0.15, lookahead=0.3)
+    assert _tick(node, services, 0.0) == Status.RUNNING
+    # target straight behind: the rear faces it (alpha 0), 0.8 m left > lookahead: full speed
+    assert rig.command == pytest.approx((-0.15, 0.0))
+    rig.xy = (0.22, 0.0)  # 0.02 m from the trail's point 0.8 m back
+    assert _tick(node, services, 6.0) == Status.SUCCESS
+    assert rig.command == (0.0, 0.0)
+
+
+def test_back_up_turns_its_rear_to_the_trail_first():
+    # came from +y to (0, 0) but faces +x: the trail lies to its left, the rear must turn to it
+    rig = _Rig((0.0, 0.0), yaw=0.0)
+    services = _services(rig, [(0.0, 1.0 - 0.1 * k) for k in range(11)])
+    node = _back_up(services)
+    assert _tick(node, services, 0.0) == Status.RUNNING
+    forward, yaw_rate = rig.command
+    # rear heading pi, target bearing +pi/2: alpha = -pi/2 beyond the turn-in-place bound
+    assert forward == 0.0 and yaw_rate == pytest.approx(-0.8)
+
+
+def test_back_up_without_a_trail_fails():
+    rig = _Rig()
+    services = _services(rig, [(0.0, 0.0)])
+    node = _back_up(services)
+    assert _tick(node, services, 0.0) == Status.FAILURE
+    assert node.feedback_message == "no trail to back up along"
+
+
+def test_back_up_gives_up_when_it_takes_too_long():
+    rig = _Rig((1.0, 0.0))
+    services = _services(rig, [(0.1 * k, 0.0) for k in range(11)])
+    node = _back_up(services, distance=0.8, speed=0.2)  # budget 3 * 0.8 / 0.2 + 5 = 17 s
+    assert _tick(node, services, 0.0) == Status.RUNNING
+    assert _tick(node, services, 17.0) == Status.RUNNING
+    assert _tick(node, services, 17.2) == Status.FAILURE
+    assert "took over 17 s" in node.feedback_message
