@@ -22,6 +22,12 @@ def step_poses(pose, forward: float, yaw_rate: float, dt: float) -> np.ndarray:
     return np.column_stack([pose.x + travel * np.cos(heading), pose.y + travel * np.sin(heading)])
 
 
+#: m: where a step is tested: its predicted centre and 2 cm either way along x and y. The base
+#: lands a centimetre or two from where the command predicts, and a centre in the next cell
+#: brings into the footprint a row of cells the predicted one did not hold.
+STEP_SCATTER = np.array([[0.0, 0.0], [0.02, 0.0], [-0.02, 0.0], [0.0, 0.02], [0.0, -0.02]])
+
+
 class FollowParams(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
     lookahead: float = Field(0.5, gt=0, le=5)  # m, pure-pursuit lookahead
@@ -60,7 +66,8 @@ class PathDriver:
                                  services.mapper.map.geometry.resolution * 2)
             # the step itself, not only the path: where this command takes the base in one tick
             # (half and whole), tested first; a robot beside its path steps off the checked line
-            ahead = np.vstack([step_poses(state.pose, forward, yaw_rate, 1.0 / services.mission.limits.rate), ahead])
+            step = step_poses(state.pose, forward, yaw_rate, 1.0 / services.mission.limits.rate)
+            ahead = np.vstack([(step[:, None, :] + STEP_SCATTER[None, :, :]).reshape(-1, 2), ahead])
             found = services.path_problem(ahead)
             if found is not None:
                 k, problem = found

@@ -4,11 +4,13 @@ mission ``stuck`` with the reason, instead of standing there until ``timeout``."
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import MissionBehaviour, Status
-from terraprobe.navigation import ProgressChecker, pursuit_command, trail_back
+from terraprobe.navigation import ProgressChecker, pursuit_command, trail_back, wrap_angle
 from terraprobe.rig import ArmPhase
 from terraprobe.types import Pose2D
 
@@ -68,28 +70,56 @@ class NoProgress(MissionBehaviour):
 
 class BackUpParams(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
-    distance: float = Field(0.8, gt=0, le=10)  # m of its own trail to walk back
+    distance: float = Field(0.8, gt=0, le=10)  # m of its own trail to walk back, at least ...
+    view_distance: float = Field(1.0, ge=0, le=10)  # ... and on until the unseen ground is this far
+    max_distance: float = Field(3.0, gt=0, le=20)  # m of trail at most
     speed: float = Field(0.15, gt=0, le=2)  # m/s, backwards
     lookahead: float = Field(0.3, gt=0, le=5)  # m, pure pursuit on the trail
+    facing: float = Field(0.2, gt=0, le=3.2)  # rad: bearing to the unseen ground to call it faced
+
+
+def back_up_path(trail: np.ndarray, unseen: np.ndarray | None, distance: float, view_distance: float,
+                 max_distance: float) -> np.ndarray:
+    """The way back (newest first, m) along ``trail``: at least ``distance`` m, and on until a
+    point ``view_distance`` m or more from the ``unseen`` ground (m; None: none), within
+    ``max_distance`` m of trail."""
+    path = trail_back(trail, max_distance)
+    if len(path) < 2:
+        return path
+    lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    ok = lengths >= min(distance, lengths[-1])
+    if unseen is not None:
+        ok &= np.linalg.norm(path - unseen, axis=1) >= view_distance
+    end = int(np.argmax(ok)) if ok.any() else len(path) - 1
+    return path[: end + 1]
 
 
 class BackUp(MissionBehaviour):
-    """Walk backwards along the robot's own trail (``services.trail``) for ``distance`` m,
-    camera still facing where it stalled (RUNNING, then SUCCESS).
+    """Walk backwards along the robot's own trail (``services.trail``), rear first: at least
+    ``distance`` m, and on until the ground last found unseen before the feet
+    (``services.unseen_at``) is ``view_distance`` m away; then turn to face that ground so the
+    camera sees it (RUNNING, then SUCCESS).
 
     The trail is ground the legs carried the robot over, the one ground known to bear it; so
-    the way back is not refused for unseen or unprobed cells. Backing off lets the camera see
-    the ground just before the feet, which it cannot see from where the robot stood. FAILURE
-    with no trail to walk, or when the walk takes three times as long as it should.
+    the way back is not refused for unseen or unprobed cells. The camera looks ahead and down,
+    not at the toes (the rig's camera sees the ground from about 0.7 m before the base): ground
+    just before the feet is seen from farther back, facing it. FAILURE with no trail to walk, or
+    when it all takes longer than 3 x the way back / ``speed`` + 5 s.
     """
 
     Params = BackUpParams
 
     def initialise(self) -> None:
         services = self.services
-        self._path = trail_back(np.asarray(services.trail, dtype=float), self.params.distance)
+        params = self.params
+        unseen = services.unseen_at
+        self._look = None if unseen is None else np.asarray(unseen, dtype=float)
+        self._path = back_up_path(np.asarray(services.trail, dtype=float), self._look, params.distance,
+                                  params.view_distance, params.max_distance)
+        length = float(np.linalg.norm(np.diff(self._path, axis=0), axis=1).sum()) if len(self._path) > 1 else 0.0
         self._since = services.now()
-        self._budget = 3.0 * self.params.distance / self.params.speed + 5.0
+        self._budget = 3.0 * length / params.speed + 5.0
+        self._backed = False
 
     def update(self) -> Status:
         services = self.services
@@ -97,21 +127,32 @@ class BackUp(MissionBehaviour):
             services.rig.stop()
             return self.fail("no trail to back up along")
         pose = services.rig.state().pose
-        end = self._path[-1]
-        remaining = float(np.linalg.norm(end - pose.xy))
-        if remaining < 0.05:
-            services.rig.stop()
-            self.feedback_message = "backed up"
-            return Status.SUCCESS
+        remaining = float(np.linalg.norm(self._path[-1] - pose.xy))
         if services.now() - self._since > self._budget:
             services.rig.stop()
             return self.fail(f"backing up took over {self._budget:.0f} s ({remaining:.2f} m left)")
+        if self._backed or remaining < 0.05:
+            self._backed = True
+            return self._face_unseen(pose)
         # pure pursuit for the robot's rear: the same yaw rate turns both ends alike
         rear = Pose2D(pose.x, pose.y, pose.yaw + np.pi)
         forward, yaw_rate = pursuit_command(rear, self._path, self.params.speed, self.params.lookahead)
         services.rig.set_velocity(-forward, yaw_rate)
         self.feedback_message = f"backing up: {remaining:.2f} m to go"
         return Status.RUNNING
+
+    def _face_unseen(self, pose: Pose2D) -> Status:
+        services = self.services
+        look = self._look
+        if look is not None:
+            bearing = wrap_angle(math.atan2(look[1] - pose.y, look[0] - pose.x) - pose.yaw)
+            if abs(bearing) > self.params.facing:
+                services.rig.set_velocity(0.0, float(np.clip(1.5 * bearing, -0.8, 0.8)))
+                self.feedback_message = f"backed up; turning to the unseen ground ({bearing:.2f} rad)"
+                return Status.RUNNING
+        services.rig.stop()
+        self.feedback_message = "backed up"
+        return Status.SUCCESS
 
     def terminate(self, new_status: Status) -> None:
         self.services.rig.stop()

@@ -101,6 +101,9 @@ class MissionServices:
     blind: np.ndarray | None = None  # unobserved cells the camera failed to see from close by
     #: The cells each avoided region held when the tree gave up on it (see :meth:`avoided_mask`).
     avoided: np.ndarray | None = None
+    #: Where a footprint was last blocked by unobserved ground (m; None: never): what a
+    #: recovery turns the camera to.
+    unseen_at: np.ndarray | None = None
     #: Where the footprint was last blocked by unobserved ground (m) and for how many ticks
     _unseen: tuple[np.ndarray, int] | None = None
     call_timeout_s: float = PLUGIN_CALL_TIMEOUT_S
@@ -281,6 +284,7 @@ class MissionServices:
         finds blocked wanders by a few centimetres from tick to tick."""
         self._follow_map()
         xy = np.asarray(xy, dtype=np.float64).reshape(2)
+        self.unseen_at = self._unseen_centre(xy)
         if self._unseen is not None and float(np.linalg.norm(xy - self._unseen[0])) <= UNSEEN_SAME_PLACE_M:
             first, ticks = self._unseen[0], self._unseen[1] + 1
         else:
@@ -295,6 +299,16 @@ class MissionServices:
             self._unseen = None
             self.revise()
             self.event(f"ground near ({xy[0]:.2f}, {xy[1]:.2f}) stays unseen: planning around it")
+
+    def _unseen_centre(self, xy: np.ndarray) -> np.ndarray:
+        """The centre (m) of the unobserved cells under the footprint at ``xy`` (m), or ``xy``
+        when it holds none."""
+        geo = self.mapper.map.geometry
+        cells = footprint_cells(geo, xy, self.footprint_radius)
+        unseen = cells[~(self.mapper.observed[cells[:, 0], cells[:, 1]] | self.stood_on[cells[:, 0], cells[:, 1]])]
+        if len(unseen) == 0:
+            return xy.copy()
+        return np.asarray(geo.origin) + (unseen.mean(axis=0) + 0.5) * geo.resolution
 
     def mark_stood_on(self, radius: float | None = None) -> None:
         """Cells under the feet (within ``radius`` m, default the footprint) are known ground:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from terraprobe.behaviours.base import Status
-from terraprobe.behaviours.recovery import BackUp, NoProgress
+from terraprobe.behaviours.recovery import BackUp, NoProgress, back_up_path
 from terraprobe.navigation import ProgressChecker, trail_back
 from terraprobe.plugins_api import PluginContext
 from terraprobe.rig import ArmPhase
@@ -68,8 +68,8 @@ class _Rig:
         self.command = (0.0, 0.0)
 
 
-def _services(rig: _Rig, trail=()) -> SimpleNamespace:
-    services = SimpleNamespace(rig=rig, probes=[], events=[], stuck_reason=None, trail=list(trail),
+def _services(rig: _Rig, trail=(), unseen=None) -> SimpleNamespace:
+    services = SimpleNamespace(rig=rig, probes=[], events=[], stuck_reason=None, trail=list(trail), unseen_at=unseen,
                                mission=SimpleNamespace(limits=SimpleNamespace(max_frame_age=1.0)))
     services.now = lambda: rig.time
     services.event = lambda text: services.events.append((rig.time, text))
@@ -147,13 +147,42 @@ def _back_up(services, **params) -> BackUp:
 def test_back_up_walks_backwards_along_the_trail():
     # walked from (0, 0) to (1, 0) facing +x: backing up moves -x, heading kept (rear on the trail)
     rig = _Rig((1.0, 0.0), yaw=0.0)
-    services = _services(rig, [(0.1 * k, 0.0) for k in range(11)])
-    node = _back_up(services, distance=0.8, speed=0.15, lookahead=0.3)
+    services = _services(rig, [(0.25 * k, 0.0) for k in range(5)])
+    node = _back_up(services, distance=0.75, speed=0.15, lookahead=0.3)
     assert _tick(node, services, 0.0) == Status.RUNNING
-    # target straight behind: the rear faces it (alpha 0), 0.8 m left > lookahead: full speed
+    # target straight behind: the rear faces it (alpha 0), 0.75 m left > lookahead: full speed
     assert rig.command == pytest.approx((-0.15, 0.0))
-    rig.xy = (0.22, 0.0)  # 0.02 m from the trail's point 0.8 m back
+    rig.xy = (0.27, 0.0)  # 0.02 m from the trail's point 0.75 m back
     assert _tick(node, services, 6.0) == Status.SUCCESS
+    assert rig.command == (0.0, 0.0)
+
+
+def test_the_way_back_goes_on_until_the_unseen_ground_is_in_view():
+    trail = np.array([[0.25 * k, 0.0] for k in range(13)])  # 0 .. 3 m along x, the robot at (3, 0)
+    # 0.5 m back is (2.5, 0), 0.854 m from (3.3, 0.3); (2.25, 0) is 1.092 m from it: the end
+    path = back_up_path(trail, np.array([3.3, 0.3]), distance=0.5, view_distance=1.0, max_distance=3.0)
+    np.testing.assert_array_equal(path, [[3.0, 0], [2.75, 0], [2.5, 0], [2.25, 0]])
+    # without unseen ground: the distance alone
+    np.testing.assert_array_equal(back_up_path(trail, None, 0.5, 1.0, 3.0), [[3.0, 0], [2.75, 0], [2.5, 0]])
+    # never far enough within 1 m of trail: all of that metre
+    path = back_up_path(trail, np.array([0.0, 0.0]), distance=0.5, view_distance=5.0, max_distance=1.0)
+    np.testing.assert_array_equal(path[-1], [2.0, 0.0])
+
+
+def test_backed_up_it_turns_to_face_the_unseen_ground():
+    rig = _Rig((1.0, 0.0), yaw=0.0)
+    # the unseen ground lies at (2, 1): bearing atan2(1, 1) = pi/4 from the trail's start
+    services = _services(rig, [(0.25 * k, 0.0) for k in range(5)], unseen=np.array([2.0, 1.0]))
+    node = _back_up(services, distance=0.5, view_distance=1.0)
+    _tick(node, services, 0.0)
+    end = node._path[-1]
+    np.testing.assert_array_equal(end, [0.5, 0.0])  # 0.5 m back; (0.5, 0) is 1.80 m from (2, 1)
+    rig.xy = tuple(end)
+    assert _tick(node, services, 4.0) == Status.RUNNING
+    bearing = np.arctan2(1.0, 1.5)
+    assert rig.command == pytest.approx((0.0, 0.8))  # 1.5 x 0.588 rad, clipped to 0.8 rad/s
+    rig.yaw = bearing - 0.1
+    assert _tick(node, services, 5.0) == Status.SUCCESS
     assert rig.command == (0.0, 0.0)
 
 
@@ -178,9 +207,9 @@ def test_back_up_without_a_trail_fails():
 
 def test_back_up_gives_up_when_it_takes_too_long():
     rig = _Rig((1.0, 0.0))
-    services = _services(rig, [(0.1 * k, 0.0) for k in range(11)])
-    node = _back_up(services, distance=0.8, speed=0.2)  # budget 3 * 0.8 / 0.2 + 5 = 17 s
+    services = _services(rig, [(0.25 * k, 0.0) for k in range(5)])
+    node = _back_up(services, distance=0.75, speed=0.2)  # budget 3 * 0.75 / 0.2 + 5 = 16.25 s
     assert _tick(node, services, 0.0) == Status.RUNNING
-    assert _tick(node, services, 17.0) == Status.RUNNING
-    assert _tick(node, services, 17.2) == Status.FAILURE
-    assert "took over 17 s" in node.feedback_message
+    assert _tick(node, services, 16.25) == Status.RUNNING
+    assert _tick(node, services, 16.5) == Status.FAILURE
+    assert "took over 16 s" in node.feedback_message

@@ -77,6 +77,19 @@ def test_stood_on_counts_as_seen(services):
     assert services.footprint_problem(centre(20, 20)) is None
 
 
+def test_blocked_by_unseen_ground_the_services_say_where_it_lies(services):
+    """``unseen_at``: the centre of the unseen cells under the blocked footprint, the ground a
+    recovery turns the camera to (not the footprint's centre)."""
+    services.mapper.observed[24:26, 20:22] = False  # cells 4-5 ahead, 0-1 aside: inside the disk
+    services.invalidate()
+    services.note_unseen(centre(20, 20))
+    # the four cells average to index (24.5, 20.5), whose centre is (24.5 + 0.5) * 0.05 = 1.25 m
+    # and (20.5 + 0.5) * 0.05 = 1.05 m
+    np.testing.assert_allclose(services.unseen_at, [1.25, 1.05])
+    services.note_unseen(centre(10, 10))  # nothing unseen under this one: its own centre
+    np.testing.assert_allclose(services.unseen_at, centre(10, 10))
+
+
 def test_lethal_cell_inside_and_just_outside_the_footprint(services):
     services.mapper.map["traversability"][25, 20] = 0.1  # 5 cells = 0.25 m away: inside
     services.invalidate()
