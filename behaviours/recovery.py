@@ -5,6 +5,7 @@ mission ``stuck`` with the reason, instead of standing there until ``timeout``."
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -79,13 +80,22 @@ class BackUpParams(BaseModel):
 
 
 def back_up_path(trail: np.ndarray, unseen: np.ndarray | None, distance: float, view_distance: float,
-                 max_distance: float) -> np.ndarray:
+                 max_distance: float, lethal: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
     """The way back (newest first, m) along ``trail``: at least ``distance`` m, and on until a
     point ``view_distance`` m or more from the ``unseen`` ground (m; None: none), within
-    ``max_distance`` m of trail."""
+    ``max_distance`` m of trail. With ``lethal`` (points -> bool per footprint), it ends before
+    the first point whose footprint the map now holds lethal, unless the robot stands on such
+    ground already (then it ends before lethal ground that follows safe ground: backing out)."""
     path = trail_back(trail, max_distance)
     if len(path) < 2:
         return path
+    if lethal is not None:
+        bad = lethal(path)
+        cut = np.flatnonzero(bad[1:] & ~bad[:-1])  # safe ground, then lethal
+        if len(cut):
+            path = path[: cut[0] + 1]
+        if len(path) < 2:
+            return path
     lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
     ok = lengths >= min(distance, lengths[-1])
     if unseen is not None:
@@ -115,7 +125,7 @@ class BackUp(MissionBehaviour):
         unseen = services.unseen_at
         self._look = None if unseen is None else np.asarray(unseen, dtype=float)
         self._path = back_up_path(np.asarray(services.trail, dtype=float), self._look, params.distance,
-                                  params.view_distance, params.max_distance)
+                                  params.view_distance, params.max_distance, services.lethal_under)
         length = float(np.linalg.norm(np.diff(self._path, axis=0), axis=1).sum()) if len(self._path) > 1 else 0.0
         self._since = services.now()
         self._budget = 3.0 * length / params.speed + 5.0

@@ -158,7 +158,6 @@ class MissionRunner:
             recorder=self.recorder,
             **made,
         )
-        self.services.trail = self.trajectory  # the same list: the runner appends, back-up reads
         context.services = self.services
         root = build_tree(mission.tree, self.registry, context)
         for node in root.iterate():
@@ -177,6 +176,7 @@ class MissionRunner:
             )
         state = self.rig.state()
         self.trajectory.append((float(state.pose.x), float(state.pose.y)))
+        self.services.trail.append(self.trajectory[-1])
         if self.recorder is not None:
             self.recorder.set_time(self.rig.time, self.ticks)
             self._log_robot()
@@ -348,7 +348,10 @@ class MissionRunner:
             self.regions_entered.append(truth.patch)
         # a step is the base moving with the arm stowed: a region growing under a standing robot,
         # or the trunk leaning over planted feet to probe, is no step
-        moved = not jumped and jump > 0.02 and self.rig.arm_status().phase == ArmPhase.STOWED
+        stowed = self.rig.arm_status().phase == ArmPhase.STOWED
+        if stowed and not jumped and self._odometry_jump_at is None:
+            self.services.trail.append((x, y))
+        moved = not jumped and jump > 0.02 and stowed
         problem = self.services.footprint_problem(state.pose.xy) if moved else None
         if problem is not None:  # the policy (trusting vision or not) is applied by footprint_problem
             self.safety_violations.append({"t": round(self.rig.time, 2), "at": [round(x, 2), round(y, 2)], "problem": problem})

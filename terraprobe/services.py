@@ -83,8 +83,9 @@ class MissionServices:
     no_path_reason: str | None = None
     #: Why the mission is stuck (no progress, recoveries exhausted): the runner ends ``stuck``.
     stuck_reason: str | None = None
-    #: Map-frame positions (m) of the base after each tick, oldest first (the runner's
-    #: trajectory): the ground the legs have carried the robot over, the way to back up along.
+    #: Map-frame positions (m) of the base after each tick it walked (arm stowed, odometry
+    #: trusted), oldest first: ground the legs carried the robot over, the way to back up along.
+    #: Ticks with the arm out are left out: the trunk leans over planted feet to probe.
     trail: list[tuple[float, float]] = field(default_factory=list)
     avoid_regions: dict[int, str] = field(default_factory=dict)  # region id -> why
     events: list[tuple[float, str]] = field(default_factory=list)
@@ -408,6 +409,17 @@ class MissionServices:
             why = {regions.resolve(r): w for r, w in self.avoid_regions.items()}.get(rid, "could not be probed")
             return k, f"avoided region {rid} ({why})"
         return k, f"questionable region {rid} not probed"
+
+    def lethal_under(self, points: np.ndarray) -> np.ndarray:
+        """Per (N, 2) footprint centre ``points`` (m): whether the footprint there holds a
+        lethal cell or a cell of an avoided region (bool, N)."""
+        flags = self.safety_layer()
+        geo = self.mapper.map.geometry
+        out = np.zeros(len(points), dtype=bool)
+        for k, xy in enumerate(np.asarray(points, dtype=np.float64).reshape(-1, 2)):
+            cells = footprint_cells(geo, xy, self.footprint_radius)
+            out[k] = bool(np.any(flags[cells[:, 0], cells[:, 1]] & (LETHAL | AVOIDED)))
+        return out
 
     def footprint_problem(self, xy: np.ndarray) -> str | None:
         """Why the footprint at ``xy`` (m) would be unsafe, or None when it is safe

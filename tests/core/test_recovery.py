@@ -74,6 +74,7 @@ def _services(rig: _Rig, trail=(), unseen=None) -> SimpleNamespace:
     services.now = lambda: rig.time
     services.event = lambda text: services.events.append((rig.time, text))
     services.last_frame_stamp = 0.0
+    services.lethal_under = lambda points: np.zeros(len(points), dtype=bool)
     return services
 
 
@@ -166,6 +167,21 @@ def test_the_way_back_goes_on_until_the_unseen_ground_is_in_view():
     np.testing.assert_array_equal(back_up_path(trail, None, 0.5, 1.0, 3.0), [[3.0, 0], [2.75, 0], [2.5, 0]])
     # never far enough within 1 m of trail: all of that metre
     path = back_up_path(trail, np.array([0.0, 0.0]), distance=0.5, view_distance=5.0, max_distance=1.0)
+    np.testing.assert_array_equal(path[-1], [2.0, 0.0])
+
+
+def test_the_way_back_stops_short_of_ground_now_lethal_but_backs_out_of_it():
+    trail = np.array([[0.25 * k, 0.0] for k in range(13)])  # the robot at (3, 0)
+
+    def lethal_below(x0):  # footprints centred at x <= x0 hold lethal cells
+        return lambda points: points[:, 0] <= x0
+
+    # safe here, lethal from x = 2.25 back: the way ends at 2.5, short of the 3 m asked
+    path = back_up_path(trail, None, distance=3.0, view_distance=0.0, max_distance=3.0, lethal=lethal_below(2.25))
+    np.testing.assert_array_equal(path, [[3.0, 0], [2.75, 0], [2.5, 0]])
+    # standing on lethal ground (x >= 2.5 lethal), safe behind: the way backs out over it
+    path = back_up_path(trail, None, distance=1.0, view_distance=0.0, max_distance=3.0,
+                        lethal=lambda points: points[:, 0] >= 2.5)
     np.testing.assert_array_equal(path[-1], [2.0, 0.0])
 
 

@@ -101,6 +101,14 @@ def test_lethal_cell_inside_and_just_outside_the_footprint(services):
     assert found == (2, "lethal ground")
 
 
+def test_lethal_under_each_footprint(services):
+    services.mapper.map["traversability"][25, 20] = 0.1
+    services.mapper.observed[5:8, 5:8] = False  # unseen is not lethal
+    services.invalidate()
+    found = services.lethal_under(np.array([centre(20, 20), centre(18, 20), centre(6, 6)]))
+    assert found.tolist() == [True, False, False]  # 5 cells (inside), 7 cells (outside), unseen only
+
+
 def test_unseen_is_named_before_lethal(services):
     services.mapper.map["traversability"][22, 20] = 0.0
     services.mapper.observed[18, 20] = services.mapper.observed[18, 21] = False
