@@ -36,6 +36,7 @@ def mapper_config(mission: Mission) -> MapperConfig:
         lethal_below=t.lethal_below,
         local_size=t.local_size,
         probe_coverage=mission.probing.coverage,
+        spread_confidence=mission.probing.spread_confidence,
     )
 
 

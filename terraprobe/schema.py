@@ -227,6 +227,9 @@ class Probing(Strict):
     #: m: a press speaks for its region's cells this close to its point (farther ones stay
     #: questionable until pressed near); null: for the whole region, as in the paper
     coverage: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] | None = 2.0
+    #: a press that finds lethal ground speaks, beyond its coverage, for the region's cells whose
+    #: class probability is at least this, joined to it through such cells; null: every cell
+    spread_confidence: Annotated[float, Field(ge=0.5, le=1, allow_inf_nan=False)] | None = 0.9
 
     @field_validator("reach")
     @classmethod

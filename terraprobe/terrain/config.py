@@ -23,6 +23,17 @@ CRITICAL_STEP_M: float = 0.045
 #: questionable until a press near them.
 PROBE_COVERAGE_M: float = 2.0
 
+#: Fused class probability at or above which a region's cell is confidently its class: a press
+#: that finds lethal ground speaks, beyond its coverage, only for such cells joined to the
+#: pressed ground through such cells. The segmenters' false positives that join a region at
+#: its rim (a learned segmenter's halo around a bush, fading over a metre) mostly fuse below it,
+#: and stay questionable for a press of their own instead of walling the robot in.
+SPREAD_CONFIDENCE: float = 0.9
+
+#: Cells (8-connected steps) around that sure ground a lethal press speaks for too: a patch's
+#: edge cells are only partly covered by it, and their class probability fuses lower.
+SPREAD_RIM_CELLS: int = 2
+
 
 @dataclass(frozen=True)
 class GeometryWeights:
@@ -45,7 +56,10 @@ class MapperConfig:
     probe), ``geometry``, ``lethal_below`` (T at or below it is lethal), ``local_size`` (m,
     side of the robot-centred local window) and ``probe_coverage`` (m: a press speaks for the
     region's cells within this distance of its point, :data:`PROBE_COVERAGE_M`; None: for every
-    cell of the region, as the paper assigns one press to its whole segmented region)."""
+    cell of the region, as the paper assigns one press to its whole segmented region) and
+    ``spread_confidence`` (fused class probability: a lethal press speaks, beyond its coverage,
+    for the cells at least this sure of their class joined to it through such cells,
+    :data:`SPREAD_CONFIDENCE`; None: for every cell no press covers)."""
 
     semantic_traversability: Mapping[str, float] = field(
         default_factory=lambda: MappingProxyType({"plants": 0.8, "water": 0.3}))
@@ -54,3 +68,4 @@ class MapperConfig:
     lethal_below: float = 0.2
     local_size: float = 4.0  # m
     probe_coverage: float | None = PROBE_COVERAGE_M
+    spread_confidence: float | None = SPREAD_CONFIDENCE

@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import ndimage
 
 from terraprobe.terrain.box import EMPTY, Box
 from terraprobe.terrain.collapsibility import (
@@ -39,7 +40,7 @@ from terraprobe.terrain.collapsibility import (
     press_cells,
     seed_cells,
 )
-from terraprobe.terrain.config import MapperConfig
+from terraprobe.terrain.config import SPREAD_RIM_CELLS, MapperConfig
 from terraprobe.terrain.costmap import Costmap
 from terraprobe.terrain.elevation import cell_heights, fuse_elevation, point_height_variance
 from terraprobe.terrain.fusion import fuse
@@ -267,7 +268,16 @@ class TerrainMapper:
         traversability must be updated."""
         changed, touched = self.regions.update(codes, box)
         dirty = box.union(changed)
+        if self.config.spread_confidence is not None:
+            # cells grow surer frame by frame: a lethal press's reach over them is looked at again
+            touched = set(touched) | {rid for rid in self.regions.ids() if self._spreads(rid, dirty)}
         return dirty.union(self._seed_regions(touched, dirty))
+
+    def _spreads(self, rid: int, box: Box) -> bool:
+        """Whether region ``rid`` has a press that found lethal ground and overlaps ``box``."""
+        r = self.regions.region(rid)
+        return (not r.box.intersect(box).empty
+                and any(p is not None and 1.0 - p[2] <= self.config.lethal_below for p in r.probes))
 
     def _region_codes(self, box: Box) -> np.ndarray:
         """Per cell of ``box``: 0, or k + 1 where questionable class k is known (most probable)."""
@@ -316,12 +326,37 @@ class TerrainMapper:
         for x, y, c in r.probes:
             near = target & self._within_coverage(box, (x, y))
             worst[near] = np.fmax(worst[near], c)
-        lethal = [c for _, _, c in r.probes if 1.0 - c <= self.config.lethal_below]
+        lethal = [(x, y, c) for x, y, c in r.probes if 1.0 - c <= self.config.lethal_below]
         if lethal:
-            worst[target & np.isnan(worst)] = max(lethal)
+            rest = target & np.isnan(worst) & self._lethal_spread(r, [(x, y) for x, y, _ in lethal], box)
+            worst[rest] = max(c for _, _, c in lethal)
         take = np.isfinite(worst)
         coll[take] = worst[take]
         cvar[take] = COLLAPSIBILITY_MEASUREMENT_VARIANCE
+
+    def _lethal_spread(self, r: Region, points: list[tuple[float, float]], over: Box) -> np.ndarray | bool:
+        """Bool over ``over`` (a part of ``r``'s box): the cells of ``r`` that lethal presses at
+        ``points`` (m) speak for beyond their coverage: cells whose fused class probability is
+        at least ``spread_confidence``, joined (8-connected) through such cells to the cells the
+        presses cover, with the region's cells within :data:`SPREAD_RIM_CELLS` of them (joining
+        through those too). True (every cell) when ``spread_confidence`` is None."""
+        confidence = self.config.spread_confidence
+        if confidence is None:
+            return True
+        box, cells = self.regions.mask(r.id)
+        covered = np.zeros(box.shape, dtype=bool)
+        for at in points:
+            covered |= cells & self._within_coverage(box, at)
+        with np.errstate(invalid="ignore"):
+            sure = cells & (self.map[layer_name(r.cls)][box.slices] >= confidence)
+        # sure ground and the cells within SPREAD_RIM_CELLS of it: a patch's edge cells, and the
+        # odd cell inside it where the camera saw soil between the stems, fuse lower
+        near_sure = ndimage.binary_dilation(sure | covered, structure=np.ones((3, 3), dtype=bool),
+                                            iterations=SPREAD_RIM_CELLS)
+        labels, _ = ndimage.label(near_sure, structure=np.ones((3, 3), dtype=bool))
+        keep = np.unique(labels[covered])
+        spread = np.isin(labels, keep[keep > 0]) & cells
+        return spread[over.i0 - box.i0:over.i1 - box.i0, over.j0 - box.j0:over.j1 - box.j0]
 
     def _within_coverage(self, box: Box, at: tuple[float, float]) -> np.ndarray:
         """Bool over ``box``: cell centres within ``probe_coverage`` (m) of ``at`` (m)."""
@@ -384,8 +419,10 @@ class TerrainMapper:
             at = (float(at[0]), float(at[1]))
             near = cells & self._within_coverage(box, at)
             press_cells(coll, cvar, near, c)
-            if 1.0 - c <= self.config.lethal_below:  # lethal: also every cell no press speaks for
-                seed_cells(coll, cvar, cells & ~near, c, COLLAPSIBILITY_MEASUREMENT_VARIANCE)
+            if 1.0 - c <= self.config.lethal_below:  # lethal: also the cells no press speaks for
+                # ... that are as sure of their class, joined to the pressed ground
+                seed_cells(coll, cvar, cells & ~near & self._lethal_spread(r, [at], box), c,
+                           COLLAPSIBILITY_MEASUREMENT_VARIANCE)
         if r.collapsibility is None:
             mean, var = c, COLLAPSIBILITY_MEASUREMENT_VARIANCE
         elif abs(c - r.collapsibility) <= PROBES_AGREE:

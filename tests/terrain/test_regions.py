@@ -165,12 +165,14 @@ def test_mapper_merge_keeps_oldest_id_and_higher_c(helpers):
     np.testing.assert_allclose(mapper.map["collapsibility"][reg], 0.6, rtol=1e-6)
 
 
-def _band_mapper(coverage):
-    """A 6 m x 1 m strip of 0.05 m cells (120 x 20) whose cells 0..119 along x all carry plants:
-    one region, relabelled directly (no camera)."""
+def _band_mapper(coverage, spread_confidence=0.9):
+    """A 6 m x 1 m strip of 0.05 m cells (120 x 20) whose cells 0..119 along x all carry plants,
+    sure of it (fused probability 1): one region, relabelled directly (no camera)."""
     from terraprobe.terrain.config import MapperConfig
 
-    mapper = TerrainMapper(GridGeometry((0.0, 0.0), 0.05, (120, 20)), MapperConfig(probe_coverage=coverage))
+    mapper = TerrainMapper(GridGeometry((0.0, 0.0), 0.05, (120, 20)),
+                           MapperConfig(probe_coverage=coverage, spread_confidence=spread_confidence))
+    mapper.map["semantic/plants"][...] = 1.0
     codes = np.zeros((120, 20), np.int8)
     codes[:60] = 1  # the first 3 m seen so far
     mapper.relabel(codes, Box(0, 120, 0, 20))
@@ -236,3 +238,21 @@ def test_cells_joining_later_near_a_walkable_press_keep_its_reading_beside_a_let
     assert coll[10, 15] == 0.0  # (0.525, 0.775): 0.53 m from the hard press, 2.34 m from the pit
     assert coll[55, 15] == 1.0  # (2.775, 0.775): within the pit press's reach
     assert coll[45, 19] == 1.0  # (2.275, 0.975): 1.92 m from the first press, 0.9 m from the pit: the worse
+
+
+def test_a_lethal_press_spreads_only_over_cells_sure_of_their_class_joined_to_it():
+    """A learned segmenter's halo: cells of the region beyond the press's 2 m whose plant
+    probability fused below 0.9 stay questionable, and so do sure cells joined to the pressed
+    ground only through them; with ``spread_confidence`` None every cell takes the reading."""
+    for confidence, expect_halo in ((0.9, False), (None, True)):
+        mapper, codes = _band_mapper(2.0, confidence)
+        plants = mapper.map["semantic/plants"]
+        plants[70:80] = 0.7  # x 3.5-4.0 m: a band of halo, unsure
+        (rid,) = mapper.regions.ids()
+        mapper.apply_probe(rid, 1.0, at=(0.5, 0.5))  # a pit at x = 0.5 m: lethal
+        codes[60:] = 1
+        mapper.relabel(codes, Box(0, 120, 0, 20))  # the region grows on to x = 6 m
+        coll = mapper.map["collapsibility"]
+        assert coll[50, 9] == 1.0 and coll[65, 9] == 1.0  # beyond 2 m (x = 2.525, 3.275): sure, joined
+        assert np.isfinite(coll[75, 9]) == expect_halo  # x = 3.775 m: the halo
+        assert np.isfinite(coll[100, 9]) == expect_halo  # x = 5.025 m: sure, but joined only through the halo
