@@ -64,3 +64,23 @@ def test_with_no_recovery_a_stall_ends_stuck_with_its_reason(mission_runs):
     assert report["reason"].startswith("moved less than 0.5 m in 15 s at (")
     assert "after 0 recoveries (last event: ground near (" in report["reason"]
     assert report["sim_time_s"] < 60.0
+
+
+def test_a_segmenters_halo_does_not_wall_the_robot_in(mission_runs):
+    """The paper mission with the learned segmenter: its halo of plant labels around the bush
+    joins the bush's region. The lethal press (C = 1) speaks only for the cells sure of their
+    class, so the halo stays questionable, a press there finds hard ground, and the robot goes
+    round (before: the whole region lethal to within 0.2 m of the world's edge, ``no_path``)."""
+    run = mission_runs("plants-on-soft-soil", "plugins.segmenter.use=learned")
+    report = run.report
+    assert report["outcome"] == "reached", report["reason"]
+    assert report["falls"] == [] and report["safety_violations"] == []
+    bush = [p for p in report["probes"] if p["region"] == "bush"]
+    assert bush and all(p["collapsibility"] >= 0.8 for p in bush)
+    assert "bush" not in report["regions_entered"] and "deep-water" not in report["regions_entered"]
+
+
+def test_with_every_cell_spread_to_the_halo_walls_the_robot_in(mission_runs):
+    run = mission_runs("plants-on-soft-soil", "plugins.segmenter.use=learned", "probing.spread_confidence=null")
+    assert run.report["outcome"] == "no_path"
+    assert "the goal lies outside it" in run.report["reason"]
