@@ -10,7 +10,9 @@ rendering, mapping and physics run between and inside them and leave the CPU cac
 trivial ten-node py_trees tree costs ~0.05 ms warm and ~0.25 ms right after such work).
 ``mission_rtf``: simulated seconds per wall second for the paper's simulation mission with
 everything on (camera at 5 Hz rendered by the rig's camera processes, segmenter, mapping,
-planning, probing, rerun recording), median of ``repeats`` runs (3).
+planning, probing, rerun recording), median of ``repeats`` runs (3); ``mission_rtf_learned`` the
+same with the learned segmenter (``plugins.segmenter.use=learned``) in place of the mission's
+``oracle``.
 """
 
 from __future__ import annotations
@@ -22,13 +24,13 @@ import numpy as np
 import py_trees
 
 
-def _runner(mission: str, out_dir: str | None, record: bool):
+def _runner(mission: str, out_dir: str | None, record: bool, overrides: tuple[str, ...] = ()):
     from terraprobe.loader import load_mission
     from terraprobe.plugin_manager import load_registry
     from terraprobe.runner import MissionRunner
 
     registry = load_registry(autoload=False)
-    loaded = load_mission(mission, [], registry)
+    loaded = load_mission(mission, list(overrides), registry)
     runner = MissionRunner(loaded, registry, out_dir=out_dir, record=record)
     runner.setup()
     return runner
@@ -66,10 +68,11 @@ def tick_overheads_ms(ticks: int = 60, repeats: int = 2) -> tuple[float, float]:
     return float(np.median(steady) * 1000.0), float(np.median(live) * 1000.0)
 
 
-def mission_rtf() -> tuple[float, str]:
-    """(simulated s / wall s, outcome) for the paper's simulation mission, recording on."""
+def mission_rtf(overrides: tuple[str, ...] = ()) -> tuple[float, str]:
+    """(simulated s / wall s, outcome) for the paper's simulation mission, recording on, with
+    ``overrides`` (``--set`` strings) applied."""
     with tempfile.TemporaryDirectory() as tmp:
-        runner = _runner("plants-on-soft-soil", tmp, True)
+        runner = _runner("plants-on-soft-soil", tmp, True, overrides)
         started = time.perf_counter()
         try:
             runner.run()
@@ -81,15 +84,19 @@ def mission_rtf() -> tuple[float, str]:
 
 def run(repeats: int = 3) -> dict[str, float | str]:
     runs = [tick_overheads_ms() for _ in range(max(1, repeats))]
-    rtfs, outcome = [], ""
-    for _ in range(max(1, repeats)):
+    rtfs, learned, outcome, learned_outcome = [], [], "", ""
+    for _ in range(max(1, repeats)):  # alternating, so both see the same machine load
         rtf, outcome = mission_rtf()
         rtfs.append(rtf)
+        rtf, learned_outcome = mission_rtf(("plugins.segmenter.use=learned",))
+        learned.append(rtf)
     return {
         "tick_overhead_ms": round(float(np.median([r[0] for r in runs])), 4),
         "tick_overhead_live_ms": round(float(np.median([r[1] for r in runs])), 4),
         "mission_rtf": round(float(np.median(rtfs)), 2),
         "mission_outcome": outcome,
+        "mission_rtf_learned": round(float(np.median(learned)), 2),
+        "mission_outcome_learned": learned_outcome,
     }
 
 

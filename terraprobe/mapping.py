@@ -37,6 +37,7 @@ def mapper_config(mission: Mission) -> MapperConfig:
         local_size=t.local_size,
         probe_coverage=mission.probing.coverage,
         spread_confidence=mission.probing.spread_confidence,
+        intermediate_coverage=mission.probing.intermediate_coverage,
     )
 
 

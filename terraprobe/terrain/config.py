@@ -23,6 +23,13 @@ CRITICAL_STEP_M: float = 0.045
 #: questionable until a press near them.
 PROBE_COVERAGE_M: float = 2.0
 
+#: m: how far a press with an intermediate reading (above :data:`FIRM_BELOW`, short of lethal)
+#: speaks until a second press within coverage agrees with it: one press near a pit's rim
+#: reads half the force the hard rim gives, and the ground beyond it may be the pit itself.
+INTERMEDIATE_COVERAGE_M: float = 0.5
+#: C at or below which a press reads firm ground: it speaks for its whole coverage at once.
+FIRM_BELOW: float = 0.2
+
 #: Fused class probability at or above which a region's cell is confidently its class: a press
 #: that finds lethal ground speaks, beyond its coverage, only for such cells joined to the
 #: pressed ground through such cells. The segmenters' false positives that join a region at
@@ -59,7 +66,10 @@ class MapperConfig:
     cell of the region, as the paper assigns one press to its whole segmented region) and
     ``spread_confidence`` (fused class probability: a lethal press speaks, beyond its coverage,
     for the cells at least this sure of their class joined to it through such cells,
-    :data:`SPREAD_CONFIDENCE`; None: for every cell no press covers)."""
+    :data:`SPREAD_CONFIDENCE`; None: for every cell no press covers) and
+    ``intermediate_coverage`` (m: how far a press whose C is neither firm, at most
+    :data:`FIRM_BELOW`, nor lethal speaks until a second press within ``probe_coverage`` agrees
+    with it, :data:`INTERMEDIATE_COVERAGE_M`; None: its whole coverage at once)."""
 
     semantic_traversability: Mapping[str, float] = field(
         default_factory=lambda: MappingProxyType({"plants": 0.8, "water": 0.3}))
@@ -69,3 +79,4 @@ class MapperConfig:
     local_size: float = 4.0  # m
     probe_coverage: float | None = PROBE_COVERAGE_M
     spread_confidence: float | None = SPREAD_CONFIDENCE
+    intermediate_coverage: float | None = INTERMEDIATE_COVERAGE_M

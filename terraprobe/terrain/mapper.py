@@ -40,7 +40,7 @@ from terraprobe.terrain.collapsibility import (
     press_cells,
     seed_cells,
 )
-from terraprobe.terrain.config import SPREAD_RIM_CELLS, MapperConfig
+from terraprobe.terrain.config import FIRM_BELOW, SPREAD_RIM_CELLS, MapperConfig
 from terraprobe.terrain.costmap import Costmap
 from terraprobe.terrain.elevation import cell_heights, fuse_elevation, point_height_variance
 from terraprobe.terrain.fusion import fuse
@@ -323,8 +323,8 @@ class TerrainMapper:
         if not target.any():
             return
         worst = np.full(box.shape, np.nan, dtype=np.float32)
-        for x, y, c in r.probes:
-            near = target & self._within_coverage(box, (x, y))
+        for k, (x, y, c) in enumerate(r.probes):
+            near = target & self._within_coverage(box, (x, y), self._reach(r.probes, k))
             worst[near] = np.fmax(worst[near], c)
         lethal = [(x, y, c) for x, y, c in r.probes if 1.0 - c <= self.config.lethal_below]
         if lethal:
@@ -358,9 +358,25 @@ class TerrainMapper:
         spread = np.isin(labels, keep[keep > 0]) & cells
         return spread[over.i0 - box.i0:over.i1 - box.i0, over.j0 - box.j0:over.j1 - box.j0]
 
-    def _within_coverage(self, box: Box, at: tuple[float, float]) -> np.ndarray:
-        """Bool over ``box``: cell centres within ``probe_coverage`` (m) of ``at`` (m)."""
-        geo, radius = self.geometry, float(self.config.probe_coverage)
+    def _reach(self, probes: list, k: int) -> float:
+        """How far (m) press ``k`` of ``probes`` speaks: ``probe_coverage`` when its C is firm
+        (at most :data:`FIRM_BELOW`) or lethal, or when another press within ``probe_coverage``
+        of it agrees with it (within :data:`PROBES_AGREE`); else ``intermediate_coverage``."""
+        coverage, doubt = float(self.config.probe_coverage), self.config.intermediate_coverage
+        x, y, c = probes[k]
+        if doubt is None or c <= FIRM_BELOW or 1.0 - c <= self.config.lethal_below:
+            return coverage
+        for j, other in enumerate(probes):
+            if j != k and other is not None and math.hypot(other[0] - x, other[1] - y) <= coverage \
+                    and abs(other[2] - c) <= PROBES_AGREE:
+                return coverage
+        return min(float(doubt), coverage)
+
+    def _within_coverage(self, box: Box, at: tuple[float, float], radius: float | None = None) -> np.ndarray:
+        """Bool over ``box``: cell centres within ``radius`` (m; default ``probe_coverage``) of
+        ``at`` (m)."""
+        geo = self.geometry
+        radius = float(self.config.probe_coverage if radius is None else radius)
         x = geo.origin[0] + (np.arange(box.i0, box.i1) + 0.5) * geo.resolution - at[0]
         y = geo.origin[1] + (np.arange(box.j0, box.j1) + 0.5) * geo.resolution - at[1]
         return x[:, None] ** 2 + y[None, :] ** 2 <= radius * radius
@@ -417,8 +433,15 @@ class TerrainMapper:
             press_cells(coll, cvar, cells, c)
         else:
             at = (float(at[0]), float(at[1]))
-            near = cells & self._within_coverage(box, at)
+            before = [p for p in r.probes if p is not None]
+            probes = before + [(at[0], at[1], c)]
+            near = cells & self._within_coverage(box, at, self._reach(probes, len(probes) - 1))
             press_cells(coll, cvar, near, c)
+            for k, (x, y, ck) in enumerate(before):  # an agreeing press confirms intermediate ones
+                was, now = self._reach(before, k), self._reach(probes, k)
+                if now > was:
+                    grown = cells & self._within_coverage(box, (x, y), now) & ~self._within_coverage(box, (x, y), was)
+                    press_cells(coll, cvar, grown, ck)
             if 1.0 - c <= self.config.lethal_below:  # lethal: also the cells no press speaks for
                 # ... that are as sure of their class, joined to the pressed ground
                 seed_cells(coll, cvar, cells & ~near & self._lethal_spread(r, [at], box), c,

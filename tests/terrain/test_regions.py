@@ -165,13 +165,14 @@ def test_mapper_merge_keeps_oldest_id_and_higher_c(helpers):
     np.testing.assert_allclose(mapper.map["collapsibility"][reg], 0.6, rtol=1e-6)
 
 
-def _band_mapper(coverage, spread_confidence=0.9):
+def _band_mapper(coverage, spread_confidence=0.9, intermediate=0.5):
     """A 6 m x 1 m strip of 0.05 m cells (120 x 20) whose cells 0..119 along x all carry plants,
     sure of it (fused probability 1): one region, relabelled directly (no camera)."""
     from terraprobe.terrain.config import MapperConfig
 
     mapper = TerrainMapper(GridGeometry((0.0, 0.0), 0.05, (120, 20)),
-                           MapperConfig(probe_coverage=coverage, spread_confidence=spread_confidence))
+                           MapperConfig(probe_coverage=coverage, spread_confidence=spread_confidence,
+                                        intermediate_coverage=intermediate))
     mapper.map["semantic/plants"][...] = 1.0
     codes = np.zeros((120, 20), np.int8)
     codes[:60] = 1  # the first 3 m seen so far
@@ -256,3 +257,37 @@ def test_a_lethal_press_spreads_only_over_cells_sure_of_their_class_joined_to_it
         assert coll[50, 9] == 1.0 and coll[65, 9] == 1.0  # beyond 2 m (x = 2.525, 3.275): sure, joined
         assert np.isfinite(coll[75, 9]) == expect_halo  # x = 3.775 m: the halo
         assert np.isfinite(coll[100, 9]) == expect_halo  # x = 5.025 m: sure, but joined only through the halo
+
+
+def test_an_intermediate_reading_speaks_half_a_metre_until_a_second_press_agrees():
+    """C = 0.5 is neither firm (<= 0.2) nor lethal (>= 0.8): the press speaks for 0.5 m around
+    its point; a second press 1 m along that agrees (0.6, within 0.2) confirms both, and each
+    then speaks for its 2 m, fused (Eq. 1, equal variances: the mean) where both reach. Without
+    the rule (``intermediate_coverage`` None) the first press speaks for 2 m at once."""
+    mapper, codes = _band_mapper(2.0)
+    (rid,) = mapper.regions.ids()
+    coll = mapper.map["collapsibility"]
+    mapper.apply_probe(rid, 0.5, at=(0.5, 0.5))
+    # on the centre line (j = 9, y = 0.475): cell i's centre x = 0.05 i + 0.025 is within
+    # 0.5 m of (0.5, 0.5) (dy = 0.025) up to i = 19 (x = 0.975)
+    assert np.isfinite(coll[19, 9]) and np.isnan(coll[20, 9])
+    assert np.isnan(coll[30, 9])  # x = 1.525: within 2 m, but the reading is not confirmed
+    mapper.apply_probe(rid, 0.6, at=(1.5, 0.5))  # 1 m along: agrees
+    assert coll[30, 9] == pytest.approx(0.55)  # both reach it: fused
+    assert coll[19, 9] == pytest.approx(0.55)
+    assert coll[50, 9] == pytest.approx(0.6)  # x = 2.525: 2.025 m from the first, only the second
+    assert np.isfinite(coll[:60]).all()  # the first 3 m: within 2 m of one press or both
+    mapper, _ = _band_mapper(2.0, intermediate=None)
+    mapper.apply_probe(rid, 0.5, at=(0.5, 0.5))
+    assert mapper.map["collapsibility"][30, 9] == pytest.approx(0.5)
+
+
+def test_a_firm_press_confirms_no_intermediate_one_and_the_worse_stands():
+    mapper, codes = _band_mapper(2.0)
+    (rid,) = mapper.regions.ids()
+    coll = mapper.map["collapsibility"]
+    mapper.apply_probe(rid, 0.5, at=(0.5, 0.5))  # a pit's rim reads half
+    mapper.apply_probe(rid, 0.05, at=(1.5, 0.5))  # firm: its own 2 m at once, and 0.45 apart
+    assert coll[21, 9] == pytest.approx(0.05)  # x = 1.075: 0.575 m from the first, beyond its 0.5
+    assert coll[15, 9] == pytest.approx(0.5)  # x = 0.775: both reach, they disagree: the worse
+    assert coll[30, 9] == pytest.approx(0.05)
