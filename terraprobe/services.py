@@ -19,7 +19,7 @@ from scipy import ndimage
 from terraprobe.calls import CallThread
 from terraprobe.errors import PlanningError
 from terraprobe.navigation import disk_offsets, footprint_cells
-from terraprobe.rig import Rig
+from terraprobe.rig import ArmPhase, Rig
 from terraprobe.schema import Mission
 from terraprobe.terrain.costmap import Costmap
 from terraprobe.terrain.grid import GridGeometry, regrid_array
@@ -315,8 +315,8 @@ class MissionServices:
         """Cells under the feet (within ``radius`` m, default the footprint) are known ground:
         the legs carry the robot there."""
         self._follow_map()
-        if self.odometry_suspect:
-            return
+        if self.odometry_suspect or self.rig.arm_status().phase != ArmPhase.STOWED:
+            return  # a pose not to be trusted, or the trunk leaning over planted feet to probe
         state = self.rig.state()
         cells = footprint_cells(self.mapper.map.geometry, state.pose.xy, radius or self.footprint_radius)
         if not self.stood_on[cells[:, 0], cells[:, 1]].all():
@@ -330,8 +330,10 @@ class MissionServices:
         whose four neighbours are seen: a leaf that hides one 5 cm cell hides no hole a foot
         could drop into), ``LETHAL`` (traversability at or below ``terrain.lethal_below``),
         ``AVOIDED`` (a region the tree gave up on), ``UNPROBED`` (a questionable region of
-        unknown collapsibility, not avoided). Derived from the map once per map update, so
-        every footprint test afterwards is one gather (counted as map work)."""
+        unknown collapsibility, not avoided). Cells stood on hold no flag: the legs carried the
+        robot there, so the ground bears it whatever the map reads now. Derived from the map
+        once per map update, so every footprint test afterwards is one gather (counted as map
+        work)."""
         padded, n = self._padded_safety()
         return padded[n:-n, n:-n]
 
@@ -354,6 +356,9 @@ class MissionServices:
         if self.avoid_regions:
             avoid = self.avoided_mask()
             flags[avoid] = (flags[avoid] & ~np.uint8(UNPROBED)) | AVOIDED
+        # ground the legs have carried the robot over bears it, whatever the map reads there
+        # now (a press's reach, a halo or an avoided speck spread over it): walking off it is safe
+        flags[self.stood_on] = 0
         rim = int(np.abs(disk_offsets(self.footprint_radius, grid.geometry.resolution)).max()) + 1
         return np.pad(flags, rim), rim
 

@@ -51,10 +51,15 @@ class RGBDFrame:
 
 @dataclass(frozen=True)
 class Segmentation:
-    """A label image: ``labels[v, u]`` indexes ``classes`` (0 = no questionable class)."""
+    """A label image: ``labels[v, u]`` indexes ``classes`` (0 = no questionable class).
+
+    ``sure`` (optional, (H, W) bool) marks the pixels whose label the segmenter stands behind;
+    the terrain maps read the others as class 0 (None: every pixel is sure). A questionable
+    class is a claim the robot must pay for with a press: only sure pixels make it."""
 
     labels: np.ndarray  # (H, W) uint8
     classes: tuple[str, ...] = SEMANTIC_CLASSES
+    sure: np.ndarray | None = None  # (H, W) bool
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ from typing import Annotated, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
+from scipy import ndimage
 
 from terraprobe.plugins.segmenters.common import SegmenterError, check_frame
 from terraprobe.plugins.segmenters.features import KNOWN_INPUTS, input_planes
@@ -55,6 +56,18 @@ class LearnedParams(BaseModel):
     #: If set, ``torch.set_num_threads(threads)`` when the segmenter is built (a process-wide
     #: setting); ``null`` leaves torch's thread count as the caller set it.
     threads: Annotated[int, Field(ge=1, le=256)] | None = None
+    #: px: pixels this close (in a (2 n + 1)-square) to a pixel of another label are marked
+    #: unsure (``Segmentation.sure``: the maps read them as class 0; the labels stay the
+    #: arg-max, which the held-out score measures). The network's output is blurred across class boundaries, and its false
+    #: positives sit there: on the paper's bush, 1 px held every one of the 36-67 false plant
+    #: pixels of two frames and 5 % of the true ones. 0 marks none.
+    boundary_px: Annotated[int, Field(ge=0, le=8)] = 1
+    #: Pixels whose top softmax probability is below this are marked unsure too. The
+    #: network's false positives are far off and unsure: on the paper mission's first 32 s, 94 %
+    #: of them lay 2-3 m away, where they were 10 % of the plant pixels; 0.95 keeps 15 % of
+    #: those and 93 % of the true ones there. Frame after frame those pixels grew a halo of plant
+    #: cells up to a metre round the bush. 0 marks none.
+    min_confidence: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.95
 
 
 def _resolve(path: str, context: Any) -> Path:
@@ -143,5 +156,16 @@ class LearnedSegmenter(Segmenter):
         return out
 
     def segment(self, frame: RGBDFrame) -> Segmentation:
-        idx = self.logits(frame)[0].argmax(0).numpy().astype(np.uint8)
-        return Segmentation(labels=self._lut[idx], classes=self.classes)
+        logits = self.logits(frame)[0]
+        idx = logits.argmax(0).numpy().astype(np.uint8)
+        labels = self._lut[idx]
+        p = self.params
+        sure = None
+        if p.min_confidence > 0:
+            sure = self._torch.softmax(logits, 0).amax(0).numpy() >= p.min_confidence
+        if p.boundary_px > 0:
+            size = 2 * p.boundary_px + 1
+            inside = (ndimage.maximum_filter(labels, size=size, mode="nearest") == labels) & (
+                ndimage.minimum_filter(labels, size=size, mode="nearest") == labels)
+            sure = inside if sure is None else sure & inside
+        return Segmentation(labels=labels, classes=self.classes, sure=sure)

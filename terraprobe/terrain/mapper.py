@@ -254,6 +254,8 @@ class TerrainMapper:
         wanted = [k for k, name in enumerate(seg.classes) if name != "none"]
         for k in wanted:
             self._add_class(seg.classes[k])
+        if seg.sure is not None:  # a questionable class only where the segmenter is sure of it
+            labels = np.where(np.asarray(seg.sure, dtype=bool).reshape(-1)[pixel], labels, 0)
         fractions = class_fractions(cell, labels, count, wanted)
         for k in wanted:
             name = seg.classes[k]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from terraprobe.services import MissionServices
 from terraprobe.terrain import Costmap
+from terraprobe.rig import ArmPhase, ArmStatus
 from terraprobe.types import Pose2D, RobotState
 
 
@@ -22,6 +23,9 @@ class StandInRig:
 
     def stop(self) -> None:
         self.command = (0.0, 0.0)
+
+    def arm_status(self) -> ArmStatus:
+        return ArmStatus(ArmPhase.STOWED, (0.0, 0.0, 0.0))
 
 
 class HandMadeMap(MissionServices):

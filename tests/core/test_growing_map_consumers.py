@@ -14,6 +14,7 @@ from terraprobe.plugins.planners.grid_planners import DijkstraPlanner
 from terraprobe.schema import Mission
 from terraprobe.services import MissionServices
 from terraprobe.terrain import Costmap, GridGeometry, optical_pose
+from terraprobe.rig import ArmPhase, ArmStatus
 from terraprobe.types import CameraIntrinsics, Pose2D, RGBDFrame, RobotState
 
 K = CameraIntrinsics(fx=70.0, fy=70.0, cx=39.5, cy=29.5, width=80, height=60)
@@ -27,6 +28,9 @@ class StandingRig:
 
     def stop(self) -> None:
         pass
+
+    def arm_status(self) -> ArmStatus:
+        return ArmStatus(ArmPhase.STOWED, (0.0, 0.0, 0.0))
 
 
 def down_frame(x: float, y: float, height: float = 1.0) -> RGBDFrame:

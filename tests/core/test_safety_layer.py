@@ -14,6 +14,7 @@ from terraprobe.mapping import mapper_for
 from terraprobe.schema import Mission
 from terraprobe.services import AVOIDED, LETHAL, UNPROBED, UNSEEN, MissionServices
 from terraprobe.terrain.box import Box
+from terraprobe.rig import ArmPhase, ArmStatus
 from terraprobe.types import Pose2D, RobotState
 
 RES = 0.05
@@ -29,6 +30,9 @@ class StandingRig:
 
     def stop(self) -> None:
         pass
+
+    def arm_status(self) -> ArmStatus:
+        return ArmStatus(ArmPhase.STOWED, (0.0, 0.0, 0.0))
 
 
 def centre(i: int, j: int) -> np.ndarray:
@@ -88,6 +92,16 @@ def test_blocked_by_unseen_ground_the_services_say_where_it_lies(services):
     np.testing.assert_allclose(services.unseen_at, [1.25, 1.05])
     services.note_unseen(centre(10, 10))  # nothing unseen under this one: its own centre
     np.testing.assert_allclose(services.unseen_at, centre(10, 10))
+
+
+def test_ground_stood_on_is_safe_whatever_the_map_reads_there_now(services):
+    services.mapper.map["traversability"][25, 20] = 0.1  # lethal, inside the footprint at (20, 20)
+    services.invalidate()
+    assert services.footprint_problem(centre(20, 20)) == "lethal ground"
+    services.stood_on[25, 20] = True  # the legs carried the robot over it
+    services.invalidate()
+    assert services.safety_layer()[25, 20] == 0
+    assert services.footprint_problem(centre(20, 20)) is None
 
 
 def test_lethal_cell_inside_and_just_outside_the_footprint(services):

@@ -16,6 +16,7 @@ from terraprobe.behaviours.motion import FollowParams, PathDriver
 from terraprobe.mapping import mapper_for
 from terraprobe.schema import Mission
 from terraprobe.services import MissionServices
+from terraprobe.rig import ArmPhase, ArmStatus
 from terraprobe.types import Pose2D, RobotState
 
 RES, SIZE = 0.05, 3.0
@@ -38,6 +39,9 @@ class UnicycleRig:
 
     def stop(self) -> None:
         self.command = (0.0, 0.0)
+
+    def arm_status(self) -> ArmStatus:
+        return ArmStatus(ArmPhase.STOWED, (0.0, 0.0, 0.0))
 
     def step(self) -> None:
         v, w = self.command

@@ -98,3 +98,21 @@ def test_threads_param_sets_torch_threads():
         assert torch.get_num_threads() == 1
     finally:
         torch.set_num_threads(before)
+
+
+def test_unsure_pixels_are_marked_and_labels_stay_the_arg_max():
+    frame = _frame()
+    plain = LearnedSegmenter({"boundary_px": 0, "min_confidence": 0.0})
+    assert plain.segment(frame).sure is None
+    seg = LearnedSegmenter({"boundary_px": 1, "min_confidence": 0.95})
+    out = seg.segment(frame)
+    np.testing.assert_array_equal(out.labels, plain.segment(frame).labels)  # the scored labels
+    top = torch.softmax(seg.logits(frame)[0], 0).amax(0).numpy()
+    lab = out.labels.astype(int)
+    # a pixel beside one of another label (its 3 x 3 square, edges repeated) is unsure
+    padded = np.pad(lab, 1, mode="edge")
+    same = np.ones(lab.shape, bool)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            same &= padded[1 + di:1 + di + lab.shape[0], 1 + dj:1 + dj + lab.shape[1]] == lab
+    np.testing.assert_array_equal(out.sure, same & (top >= 0.95))

@@ -12,6 +12,7 @@ from terraprobe.terrain import (
     semantic_known,
 )
 from terraprobe.terrain.semantics import fuse_semantics
+from terraprobe.types import Segmentation
 
 
 def test_class_fractions_by_hand():
@@ -75,3 +76,26 @@ def test_mapper_one_false_positive_frame_then_agreeing_frames(helpers):
     seen = np.isfinite(mapper.map["slope"])
     np.testing.assert_allclose(t[mapper.map["region"] > 0], 0.8)  # plants score
     assert (mapper.map["region"] > 0).sum() == mapper.observed.sum() >= seen.sum()
+
+
+def test_the_maps_take_a_questionable_class_only_from_sure_pixels(helpers):
+    """``Segmentation.sure``: every pixel says plants, but the segmenter stands behind only the
+    image's left half (map +y, image right being map -y): after two frames the cells under the
+    sure half are a plants region; those under the unsure half read plants 0 (class 0)."""
+    geo = GridGeometry.from_bounds((-2.0, -2.0, 2.0, 2.0), 0.05)
+    mapper = TerrainMapper(geo)
+    frame, _ = helpers.down_frame()
+    labels = np.ones((60, 80), np.uint8)
+    sure = np.zeros((60, 80), bool)
+    sure[:, :40] = True
+    seg = Segmentation(labels, sure=sure)
+    for _ in range(2):
+        mapper.integrate(frame, seg)
+    xs, ys = geo.cell_centres()
+    p = mapper.map["semantic/plants"]
+    seen = mapper.observed
+    left, right = seen & (ys > 0.1), seen & (ys < -0.1)  # clear of the seam at y = 0
+    assert left.any() and right.any()
+    np.testing.assert_allclose(p[left], 1.0)
+    np.testing.assert_allclose(p[right], 0.0)
+    assert (mapper.map["region"][left] > 0).all() and not (mapper.map["region"][right] > 0).any()
