@@ -221,9 +221,27 @@ class AvoidRegion(MissionBehaviour):
         why = "could not be probed"
         if probe is not None and probe.get("region_id") == rid and not probe.get("valid", True):
             why = f"could not be probed ({probe.get('reason')})"
-        self.services.avoid_region(rid, why)
+        target = self.get("target")
+        near = tuple(target.point) if target is not None else self._nearest_unprobed(rid)
+        self.services.avoid_region(rid, why, near)
         self.services.event(f"region {rid} {why}: avoided")
         return Status.SUCCESS
+
+    def _nearest_unprobed(self, rid: int) -> tuple[float, float]:
+        """Where (m) the give-up is about when no probe point was found: the region's nearest
+        cell that no press speaks for and that is not avoided yet (else the robot's position)."""
+        services = self.services
+        mapper = services.mapper
+        xy = services.rig.state().pose.xy
+        ij = mapper.unprobed_cells(rid)
+        if len(ij):
+            ij = ij[~services.avoided_mask()[ij[:, 0], ij[:, 1]]]
+        if len(ij) == 0:
+            return float(xy[0]), float(xy[1])
+        cells = mapper.map.geometry.cell_to_world(ij)
+        d = cells - xy
+        k = int(np.argmin(np.einsum("ij,ij->i", d, d)))
+        return float(cells[k, 0]), float(cells[k, 1])
 
     def _unprobed_distance(self, rid: int) -> float:
         """m from the robot to the nearest cell of region ``rid`` no press speaks for (inf: none)."""

@@ -11,6 +11,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import MissionBehaviour, Status
+from terraprobe.behaviours.motion import STEP_SCATTER, step_poses
 from terraprobe.navigation import ProgressChecker, pursuit_command, trail_back, wrap_angle
 from terraprobe.rig import ArmPhase
 from terraprobe.types import Pose2D
@@ -75,7 +76,7 @@ class BackUpParams(BaseModel):
     view_distance: float = Field(1.0, ge=0, le=10)  # ... and on until the unseen ground is this far
     max_distance: float = Field(3.0, gt=0, le=20)  # m of trail at most
     speed: float = Field(0.15, gt=0, le=2)  # m/s, backwards
-    lookahead: float = Field(0.3, gt=0, le=5)  # m, pure pursuit on the trail
+    lookahead: float = Field(0.15, gt=0, le=5)  # m, pure pursuit on the trail (short: cut no corner)
     facing: float = Field(0.2, gt=0, le=3.2)  # rad: bearing to the unseen ground to call it faced
 
 
@@ -130,6 +131,9 @@ class BackUp(MissionBehaviour):
         self._since = services.now()
         self._budget = 3.0 * length / params.speed + 5.0
         self._backed = False
+        # standing on ground the map now holds lethal: the way out crosses such ground
+        here = services.trail[-1:] if len(services.trail) else []
+        self._backing_out = bool(len(here) and services.lethal_under(np.asarray(here, dtype=float))[0])
 
     def update(self) -> Status:
         services = self.services
@@ -147,6 +151,14 @@ class BackUp(MissionBehaviour):
         # pure pursuit for the robot's rear: the same yaw rate turns both ends alike
         rear = Pose2D(pose.x, pose.y, pose.yaw + np.pi)
         forward, yaw_rate = pursuit_command(rear, self._path, self.params.speed, self.params.lookahead)
+        if forward > 0 and not self._backing_out:
+            # the trail bears the robot; a step that strays a few centimetres off it must not
+            # touch ground the map holds lethal (unseen cells at the trail's rim are not refused:
+            # the feet stand well inside the footprint disk that marked the trail)
+            step = step_poses(pose, -forward, yaw_rate, 1.0 / services.mission.limits.rate)
+            if services.lethal_under((step[:, None, :] + STEP_SCATTER[None, :, :]).reshape(-1, 2)).any():
+                services.rig.stop()
+                return self.fail(f"backing up stopped: lethal ground behind ({remaining:.2f} m left)")
         services.rig.set_velocity(-forward, yaw_rate)
         self.feedback_message = f"backing up: {remaining:.2f} m to go"
         return Status.RUNNING

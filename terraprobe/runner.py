@@ -269,7 +269,10 @@ class MissionRunner:
         if generation != self._generation:
             return
         self.ticks += 1
-        if self.services.abort_reason is None and self.tree.root.status != py_trees.common.Status.SUCCESS:
+        arrived = self.tree.root.status == py_trees.common.Status.SUCCESS and self._goal_distance() <= self.mission.goal.tolerance
+        # a tree that succeeds away from the goal (a give-up that marked ground avoided) is not
+        # an ending: the mission clock moves on, so limits.sim_time bounds every mission
+        if self.services.abort_reason is None and not arrived:
             try:
                 self._check_perception()
                 self.rig.step(period)

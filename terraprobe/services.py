@@ -203,13 +203,19 @@ class MissionServices:
         self.revision += 1
         self.invalidate()
 
-    def avoid_region(self, region_id: int, why: str) -> None:
+    def avoid_region(self, region_id: int, why: str, near: tuple[float, float] | None = None) -> None:
         """Make region ``region_id`` lethal for planning and unsafe for the footprint
-        (:meth:`avoided_mask` says which cells that covers as the regions change)."""
+        (:meth:`avoided_mask` says which cells that covers as the regions change): its cells
+        no press speaks for; with ``near`` (m), only those within ``probing.coverage`` of it
+        (a try that failed there speaks for the ground there, as a press would)."""
         self._follow_map()
         self.avoid_regions[region_id] = why
         if region_id in self.mapper.regions:
             cells = self.mapper.unprobed_cells(region_id)  # the cells the give-up is about
+            reach = self.mission.probing.coverage
+            if near is not None and reach is not None and len(cells):
+                d = self.mapper.map.geometry.cell_to_world(cells) - np.asarray(near, dtype=np.float64)
+                cells = cells[np.einsum("ij,ij->i", d, d) <= reach * reach]
             if len(cells) == 0:  # a region a press spoke for everywhere: all of it
                 cells = self.mapper.regions.cell_indices(region_id)
             self.avoided[cells[:, 0], cells[:, 1]] = True

@@ -70,11 +70,12 @@ class _Rig:
 
 def _services(rig: _Rig, trail=(), unseen=None) -> SimpleNamespace:
     services = SimpleNamespace(rig=rig, probes=[], events=[], stuck_reason=None, trail=list(trail), unseen_at=unseen,
-                               mission=SimpleNamespace(limits=SimpleNamespace(max_frame_age=1.0)))
+                               mission=SimpleNamespace(limits=SimpleNamespace(max_frame_age=1.0, rate=5.0)))
     services.now = lambda: rig.time
     services.event = lambda text: services.events.append((rig.time, text))
     services.last_frame_stamp = 0.0
     services.lethal_under = lambda points: np.zeros(len(points), dtype=bool)
+    services.path_problem = lambda points: None  # every step safe
     return services
 
 
@@ -229,3 +230,26 @@ def test_back_up_gives_up_when_it_takes_too_long():
     assert _tick(node, services, 16.25) == Status.RUNNING
     assert _tick(node, services, 16.5) == Status.FAILURE
     assert "took over 16 s" in node.feedback_message
+
+
+def test_a_step_off_the_trail_onto_lethal_ground_stops_the_back_up():
+    rig = _Rig((1.0, 0.0), yaw=0.0)
+    services = _services(rig, [(0.25 * k, 0.0) for k in range(5)])
+    checked = []
+
+    def lethal_behind(points):
+        points = np.asarray(points)
+        checked.append(points)
+        return np.abs(points[:, 1]) > 0.01  # lethal beside the trail (y = 0), 2 cm off it
+
+    services.lethal_under = lethal_behind
+    node = _back_up(services)
+    assert _tick(node, services, 0.0) == Status.FAILURE
+    assert node.feedback_message.startswith("backing up stopped: lethal ground behind")
+    assert rig.command == (0.0, 0.0)
+    # the step checked: its half and whole (0.15 m/s for 0.2 s backwards: x 0.985, 0.97), each
+    # 2 cm either way along x and y; the ones 2 cm aside touch the lethal ground
+    pts = checked[-1]
+    assert pts.shape == (10, 2)
+    np.testing.assert_allclose(pts[0], [0.985, 0.0])
+    np.testing.assert_allclose(pts[5], [0.97, 0.0])

@@ -80,7 +80,12 @@ def test_a_segmenters_halo_does_not_wall_the_robot_in(mission_runs):
     assert "bush" not in report["regions_entered"] and "deep-water" not in report["regions_entered"]
 
 
-def test_with_every_cell_spread_to_the_halo_walls_the_robot_in(mission_runs):
-    run = mission_runs("plants-on-soft-soil", "plugins.segmenter.use=learned", "probing.spread_confidence=null")
+def test_with_the_halo_labelled_and_every_cell_spread_to_the_robot_is_walled_in(mission_runs):
+    """The contrast: the learned segmenter's unsure pixels taken as labelled (``min_confidence``
+    and ``boundary_px`` 0) and a lethal press given every cell of its region
+    (``spread_confidence`` null): the halo turns lethal with the bush, as before either rule.
+    Either rule alone lets the robot round (docs/segmenters.md, docs/terrain.md)."""
+    run = mission_runs("plants-on-soft-soil", "plugins.segmenter.use=learned", "plugins.segmenter.with.min_confidence=0",
+                       "plugins.segmenter.with.boundary_px=0", "probing.spread_confidence=null")
     assert run.report["outcome"] == "no_path"
     assert "the goal lies outside it" in run.report["reason"]
