@@ -47,6 +47,9 @@ UNSEEN_SAME_PLACE_M = 0.15
 
 #: Bit flags of :meth:`MissionServices.safety_layer`: what a footprint cell may not be.
 UNSEEN, LETHAL, AVOIDED, UNPROBED = 1, 2, 4, 8
+#: m: a give-up near a point avoids the unprobed cells this close to it: the arm's reach (0.7 m)
+#: and the footprint (0.3 m), the ground a stand near there would have pressed.
+GIVE_UP_RADIUS = 1.0
 
 #: A plugin call that takes longer than this is considered hung (s, wall clock: a hang is a
 #: property of the computer, not of the mission).
@@ -206,14 +209,14 @@ class MissionServices:
     def avoid_region(self, region_id: int, why: str, near: tuple[float, float] | None = None) -> None:
         """Make region ``region_id`` lethal for planning and unsafe for the footprint
         (:meth:`avoided_mask` says which cells that covers as the regions change): its cells
-        no press speaks for; with ``near`` (m), only those within ``probing.coverage`` of it
-        (a try that failed there speaks for the ground there, as a press would)."""
+        no press speaks for; with ``near`` (m), only those within :data:`GIVE_UP_RADIUS` of it
+        (a try that failed there speaks for the ground a stand near there would have reached)."""
         self._follow_map()
         self.avoid_regions[region_id] = why
         if region_id in self.mapper.regions:
             cells = self.mapper.unprobed_cells(region_id)  # the cells the give-up is about
-            reach = self.mission.probing.coverage
-            if near is not None and reach is not None and len(cells):
+            reach = GIVE_UP_RADIUS
+            if near is not None and self.mission.probing.coverage is not None and len(cells):
                 d = self.mapper.map.geometry.cell_to_world(cells) - np.asarray(near, dtype=np.float64)
                 cells = cells[np.einsum("ij,ij->i", d, d) <= reach * reach]
             if len(cells) == 0:  # a region a press spoke for everywhere: all of it

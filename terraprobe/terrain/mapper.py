@@ -326,7 +326,10 @@ class TerrainMapper:
             return
         worst = np.full(box.shape, np.nan, dtype=np.float32)
         for k, (x, y, c) in enumerate(r.probes):
-            near = target & self._within_coverage(box, (x, y), self._reach(r.probes, k))
+            reach = self._reach(r.probes, k)
+            near = target & self._within_coverage(box, (x, y), reach)
+            if self._doubtful(c) and reach < float(self.config.probe_coverage):
+                c = max(c, 1.0 - self.config.lethal_below)  # doubt is not walkable: lethal until confirmed
             worst[near] = np.fmax(worst[near], c)
         lethal = [(x, y, c) for x, y, c in r.probes if 1.0 - c <= self.config.lethal_below]
         if lethal:
@@ -359,6 +362,12 @@ class TerrainMapper:
         keep = np.unique(labels[covered])
         spread = np.isin(labels, keep[keep > 0]) & cells
         return spread[over.i0 - box.i0:over.i1 - box.i0, over.j0 - box.j0:over.j1 - box.j0]
+
+    def _doubtful(self, c: float) -> bool:
+        """Whether a press reading C is intermediate: neither firm nor lethal (and the
+        intermediate rule is on)."""
+        return (self.config.intermediate_coverage is not None and c > FIRM_BELOW
+                and 1.0 - c > self.config.lethal_below)
 
     def _reach(self, probes: list, k: int) -> float:
         """How far (m) press ``k`` of ``probes`` speaks: ``probe_coverage`` when its C is firm
@@ -435,16 +444,14 @@ class TerrainMapper:
             press_cells(coll, cvar, cells, c)
         else:
             at = (float(at[0]), float(at[1]))
-            before = [p for p in r.probes if p is not None]
-            probes = before + [(at[0], at[1], c)]
+            probes = [p for p in r.probes if p is not None] + [(at[0], at[1], c)]
             near = cells & self._within_coverage(box, at, self._reach(probes, len(probes) - 1))
             press_cells(coll, cvar, near, c)
-            for k, (x, y, ck) in enumerate(before):  # an agreeing press confirms intermediate ones
-                was, now = self._reach(before, k), self._reach(probes, k)
-                if now > was:
-                    grown = cells & self._within_coverage(box, (x, y), now) & ~self._within_coverage(box, (x, y), was)
-                    press_cells(coll, cvar, grown, ck)
-            if 1.0 - c <= self.config.lethal_below:  # lethal: also the cells no press speaks for
+            if any(self._doubtful(p[2]) for p in probes):
+                # an intermediate reading in the region: its cells are worked out afresh from all
+                # the presses (doubt, until confirmed, reads as lethal), after set_probe below
+                pass
+            elif 1.0 - c <= self.config.lethal_below:  # lethal: also the cells no press speaks for
                 # ... that are as sure of their class, joined to the pressed ground
                 seed_cells(coll, cvar, cells & ~near & self._lethal_spread(r, [at], box), c,
                            COLLAPSIBILITY_MEASUREMENT_VARIANCE)
@@ -457,6 +464,8 @@ class TerrainMapper:
         else:
             mean, var = max(c, r.collapsibility), COLLAPSIBILITY_MEASUREMENT_VARIANCE
         self.regions.set_probe(region_id, mean, var, None if whole else (at[0], at[1], c))
+        if not whole and any(self._doubtful(p[2]) for p in r.probes if p is not None):
+            self._seed(self.regions.region(region_id), box, cells, overwrite=True)
         self._update_traversability(box)
 
     def probed_cells(self) -> np.ndarray:

@@ -243,10 +243,10 @@ def test_giving_up_waits_until_the_unprobed_ground_is_near(services):
     py_trees.blackboard.Blackboard.clear()
 
 
-def test_a_give_up_near_a_point_avoids_the_unprobed_ground_within_coverage_of_it():
+def test_a_give_up_near_a_point_avoids_the_unprobed_ground_within_a_metre_of_it():
     """``avoid_region(id, why, near)``: a try that failed at one end of a partly pressed strip
-    gives up the strip's unprobed cells within ``probing.coverage`` (0.5 m here) of that point;
-    unprobed cells farther off stay questionable, for a press from elsewhere."""
+    gives up the strip's unprobed cells within ``GIVE_UP_RADIUS`` (1 m: reach and footprint)
+    of that point; unprobed cells farther off stay questionable, for a press from elsewhere."""
     mission = Mission.model_validate({
         "terraprobe": 1, "name": "safety", "world": {"bounds": [0.0, 0.0, 2.0, 2.0]},
         "goal": {"position": [1.5, 1.5]}, "probing": {"coverage": 0.5},
@@ -261,9 +261,9 @@ def test_a_give_up_near_a_point_avoids_the_unprobed_ground_within_coverage_of_it
     codes[2:38, 19:22] = 1  # a strip x 0.1 .. 1.9 m at y ~ 1.0 m
     mapper.relabel(codes, Box(0, 40, 0, 40))
     (rid,) = mapper.regions.ids()
-    s.apply_probe(rid, 0.0, at=(0.3, 1.025))  # firm: speaks for x up to ~0.8 m
-    s.avoid_region(rid, "could not be probed", near=(1.7, 1.025))
+    s.apply_probe(rid, 0.0, at=(0.3, 1.025))  # firm, coverage 0.5 m: x up to 0.8 m
+    s.avoid_region(rid, "could not be probed", near=(1.9, 1.025))
     layer = s.safety_layer()
     assert layer[10, 20] == 0  # x = 0.525: pressed
-    assert layer[22, 20] == UNPROBED  # x = 1.125: 0.575 m from the give-up, 0.825 from the press
-    assert layer[30, 20] == AVOIDED  # x = 1.525: 0.175 m from where it gave up
+    assert layer[16, 20] == UNPROBED  # x = 0.825: 0.525 m from the press, 1.075 m from the give-up
+    assert layer[22, 20] == AVOIDED  # x = 1.125: 0.775 m from where it gave up

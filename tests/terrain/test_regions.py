@@ -259,22 +259,24 @@ def test_a_lethal_press_spreads_only_over_cells_sure_of_their_class_joined_to_it
         assert np.isfinite(coll[100, 9]) == expect_halo  # x = 5.025 m: sure, but joined only through the halo
 
 
-def test_an_intermediate_reading_speaks_half_a_metre_until_a_second_press_agrees():
-    """C = 0.5 is neither firm (<= 0.2) nor lethal (>= 0.8): the press speaks for 0.5 m around
-    its point; a second press 1 m along that agrees (0.6, within 0.2) confirms both, and each
-    then speaks for its 2 m, fused (Eq. 1, equal variances: the mean) where both reach. Without
-    the rule (``intermediate_coverage`` None) the first press speaks for 2 m at once."""
+def test_an_intermediate_reading_is_doubt_until_a_second_press_agrees():
+    """C = 0.5 is neither firm (<= 0.2) nor lethal (>= 0.8). Alone, the press speaks for 0.5 m
+    round its point, and as doubt: lethal (C = 1 - lethal_below = 0.8) there, so the robot
+    neither stands nor steps on it and presses elsewhere. A second press 1 m along that agrees
+    (0.6, within 0.2) confirms both: each speaks for its 2 m, the worse where both reach. Without
+    the rule (``intermediate_coverage`` None) the first press speaks for 2 m at once, as read."""
     mapper, codes = _band_mapper(2.0)
     (rid,) = mapper.regions.ids()
     coll = mapper.map["collapsibility"]
     mapper.apply_probe(rid, 0.5, at=(0.5, 0.5))
     # on the centre line (j = 9, y = 0.475): cell i's centre x = 0.05 i + 0.025 is within
     # 0.5 m of (0.5, 0.5) (dy = 0.025) up to i = 19 (x = 0.975)
-    assert np.isfinite(coll[19, 9]) and np.isnan(coll[20, 9])
+    assert coll[19, 9] == pytest.approx(0.8) and np.isnan(coll[20, 9])
     assert np.isnan(coll[30, 9])  # x = 1.525: within 2 m, but the reading is not confirmed
+    assert mapper.map["traversability"][10, 9] <= 0.2  # lethal
     mapper.apply_probe(rid, 0.6, at=(1.5, 0.5))  # 1 m along: agrees
-    assert coll[30, 9] == pytest.approx(0.55)  # both reach it: fused
-    assert coll[19, 9] == pytest.approx(0.55)
+    assert coll[19, 9] == pytest.approx(0.6)  # both reach it: the worse
+    assert coll[5, 9] == pytest.approx(0.6)  # x = 0.275: 1.23 m from the second, within its 2 m
     assert coll[50, 9] == pytest.approx(0.6)  # x = 2.525: 2.025 m from the first, only the second
     assert np.isfinite(coll[:60]).all()  # the first 3 m: within 2 m of one press or both
     mapper, _ = _band_mapper(2.0, intermediate=None)
@@ -282,12 +284,12 @@ def test_an_intermediate_reading_speaks_half_a_metre_until_a_second_press_agrees
     assert mapper.map["collapsibility"][30, 9] == pytest.approx(0.5)
 
 
-def test_a_firm_press_confirms_no_intermediate_one_and_the_worse_stands():
+def test_a_firm_press_confirms_no_intermediate_one():
     mapper, codes = _band_mapper(2.0)
     (rid,) = mapper.regions.ids()
     coll = mapper.map["collapsibility"]
     mapper.apply_probe(rid, 0.5, at=(0.5, 0.5))  # a pit's rim reads half
     mapper.apply_probe(rid, 0.05, at=(1.5, 0.5))  # firm: its own 2 m at once, and 0.45 apart
     assert coll[21, 9] == pytest.approx(0.05)  # x = 1.075: 0.575 m from the first, beyond its 0.5
-    assert coll[15, 9] == pytest.approx(0.5)  # x = 0.775: both reach, they disagree: the worse
+    assert coll[15, 9] == pytest.approx(0.8)  # x = 0.775: the doubt stands (the worse)
     assert coll[30, 9] == pytest.approx(0.05)
