@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
-from scipy.spatial import cKDTree
 
 from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
 from terraprobe.errors import NoPathError, NoProbePointError, StartBlockedError
@@ -191,16 +190,11 @@ def _ahead_of(path: Path, start: tuple[float, float]) -> tuple[int, np.ndarray] 
     return k, rest
 
 
-#: m: the probe point is chosen among the unprobed cells within this of the path when there are
-#: any: the ground the robot means to walk on is what a press must speak for.
-ON_PATH_M = 1.0
-
-
 class SelectProbePoint(MissionBehaviour):
-    """The probe planner's point for ``region`` among its cells no press speaks for yet, those
-    within :data:`ON_PATH_M` of ``path`` first (writes ``target``); FAILURE when none fits."""
+    """The probe planner's point for ``region`` among its cells no press speaks for yet
+    (writes ``target``); FAILURE when none fits."""
 
-    reads = ("region", "path")
+    reads = ("region",)
     writes = ("target",)
 
     def update(self) -> Status:
@@ -211,11 +205,6 @@ class SelectProbePoint(MissionBehaviour):
         cells = services.mapper.map.geometry.cell_to_world(services.mapper.unprobed_cells(rid))
         if len(cells) == 0:
             return self.fail(f"region {rid}: every cell already probed")
-        path = self.get("path")
-        if path is not None and len(path.points):
-            d, _ = cKDTree(np.asarray(path.points, dtype=float)).query(cells, distance_upper_bound=ON_PATH_M)
-            if np.isfinite(d).any():
-                cells = cells[np.isfinite(d)]
         reach = tuple(services.mission.probing.reach)
         label = f"probe planner {services.mission.plugins.probe_planner.use!r}"
         try:

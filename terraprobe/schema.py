@@ -230,8 +230,9 @@ class Probing(Strict):
     #: a press that finds lethal ground speaks, beyond its coverage, for the region's cells whose
     #: class probability is at least this, joined to it through such cells; null: every cell
     spread_confidence: Annotated[float, Field(ge=0.5, le=1, allow_inf_nan=False)] | None = 0.9
-    #: m: a press whose C is neither firm (<= 0.2) nor lethal speaks only this far until a second
-    #: press within coverage agrees with it (within 0.2); null: its whole coverage at once
+    #: m: a press whose C is neither firm (<= 0.2) nor lethal speaks only this far, as lethal,
+    #: until a second press within coverage agrees with it (within 0.2); null: its whole
+    #: coverage at once, with what it read
     intermediate_coverage: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] | None = 0.5
 
     @field_validator("reach")

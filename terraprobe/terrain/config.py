@@ -24,8 +24,8 @@ CRITICAL_STEP_M: float = 0.045
 PROBE_COVERAGE_M: float = 2.0
 
 #: m: how far a press with an intermediate reading (above :data:`FIRM_BELOW`, short of lethal)
-#: speaks until a second press within coverage agrees with it: one press near a pit's rim
-#: reads half the force the hard rim gives, and the ground beyond it may be the pit itself.
+#: speaks, as lethal, until a second press within coverage agrees with it: one press near a
+#: pit's rim reads half the force the hard rim gives, and the ground beyond may be the pit.
 INTERMEDIATE_COVERAGE_M: float = 0.5
 #: C at or below which a press reads firm ground: it speaks for its whole coverage at once.
 FIRM_BELOW: float = 0.2
@@ -68,8 +68,9 @@ class MapperConfig:
     for the cells at least this sure of their class joined to it through such cells,
     :data:`SPREAD_CONFIDENCE`; None: for every cell no press covers) and
     ``intermediate_coverage`` (m: how far a press whose C is neither firm, at most
-    :data:`FIRM_BELOW`, nor lethal speaks until a second press within ``probe_coverage`` agrees
-    with it, :data:`INTERMEDIATE_COVERAGE_M`; None: its whole coverage at once)."""
+    :data:`FIRM_BELOW`, nor lethal speaks, as lethal, until a second press within
+    ``probe_coverage`` agrees with it, :data:`INTERMEDIATE_COVERAGE_M`; None: its whole
+    coverage at once, with what it read)."""
 
     semantic_traversability: Mapping[str, float] = field(
         default_factory=lambda: MappingProxyType({"plants": 0.8, "water": 0.3}))
