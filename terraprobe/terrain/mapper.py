@@ -450,11 +450,10 @@ class TerrainMapper:
             probes = [p for p in r.probes if p is not None] + [(at[0], at[1], c)]
             near = cells & self._within_coverage(box, at, self._reach(probes, len(probes) - 1))
             press_cells(coll, cvar, near, c)
-            if any(self._doubtful(p[2]) for p in probes):
-                # an intermediate reading in the region: its cells are worked out afresh from all
-                # the presses (doubt, until confirmed, reads as lethal), after set_probe below
-                pass
-            elif 1.0 - c <= self.config.lethal_below:  # lethal: also the cells no press speaks for
+            # with an intermediate reading in the region its cells are worked out afresh from
+            # all the presses after set_probe below (doubt, until confirmed, reads as lethal)
+            doubt = any(self._doubtful(p[2]) for p in probes)
+            if not doubt and 1.0 - c <= self.config.lethal_below:  # lethal: also the cells no press speaks for
                 # ... that are as sure of their class, joined to the pressed ground
                 seed_cells(coll, cvar, cells & ~near & self._lethal_spread(r, [at], box), c,
                            COLLAPSIBILITY_MEASUREMENT_VARIANCE)
