@@ -70,6 +70,10 @@ class NoProgress(MissionBehaviour):
         return Status.SUCCESS
 
 
+#: m: the unseen ground is turned to only when this near after backing up.
+FACE_WITHIN_M = 3.0
+
+
 class BackUpParams(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
     distance: float = Field(0.8, gt=0, le=10)  # m of its own trail to walk back, at least ...
@@ -166,7 +170,8 @@ class BackUp(MissionBehaviour):
     def _face_unseen(self, pose: Pose2D) -> Status:
         services = self.services
         look = self._look
-        if look is not None:
+        # ground found unseen long ago and far off is not what this stall is about
+        if look is not None and float(np.linalg.norm(look - pose.xy)) <= FACE_WITHIN_M:
             bearing = wrap_angle(math.atan2(look[1] - pose.y, look[0] - pose.x) - pose.yaw)
             if abs(bearing) > self.params.facing:
                 services.rig.set_velocity(0.0, float(np.clip(1.5 * bearing, -0.8, 0.8)))
