@@ -28,6 +28,11 @@ def step_poses(pose, forward: float, yaw_rate: float, dt: float) -> np.ndarray:
 STEP_SCATTER = np.array([[0.0, 0.0], [0.02, 0.0], [-0.02, 0.0], [0.0, 0.02], [0.0, -0.02]])
 
 
+def scattered(points: np.ndarray) -> np.ndarray:
+    """(N, 2) step positions (m) -> (5 N, 2): each with its :data:`STEP_SCATTER` neighbours."""
+    return (points[:, None, :] + STEP_SCATTER[None, :, :]).reshape(-1, 2)
+
+
 class FollowParams(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
     lookahead: float = Field(0.5, gt=0, le=5)  # m, pure-pursuit lookahead
@@ -67,7 +72,7 @@ class PathDriver:
             # the step itself, not only the path: where this command takes the base in one tick
             # (half and whole), tested first; a robot beside its path steps off the checked line
             step = step_poses(state.pose, forward, yaw_rate, 1.0 / services.mission.limits.rate)
-            ahead = np.vstack([(step[:, None, :] + STEP_SCATTER[None, :, :]).reshape(-1, 2), ahead])
+            ahead = np.vstack([scattered(step), ahead])
             found = services.path_problem(ahead)
             if found is not None:
                 k, problem = found

@@ -11,7 +11,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import MissionBehaviour, Status
-from terraprobe.behaviours.motion import STEP_SCATTER, step_poses
+from terraprobe.behaviours.motion import scattered, step_poses
 from terraprobe.navigation import ProgressChecker, pursuit_command, trail_back, wrap_angle
 from terraprobe.rig import ArmPhase
 from terraprobe.types import Pose2D
@@ -160,7 +160,7 @@ class BackUp(MissionBehaviour):
             # touch ground the map holds lethal (unseen cells at the trail's rim are not refused:
             # the feet stand well inside the footprint disk that marked the trail)
             step = step_poses(pose, -forward, yaw_rate, 1.0 / services.mission.limits.rate)
-            if services.lethal_under((step[:, None, :] + STEP_SCATTER[None, :, :]).reshape(-1, 2)).any():
+            if services.lethal_under(scattered(step)).any():
                 services.rig.stop()
                 return self.fail(f"backing up stopped: lethal ground behind ({remaining:.2f} m left)")
         services.rig.set_velocity(-forward, yaw_rate)

@@ -39,11 +39,11 @@ def centre(i: int, j: int) -> np.ndarray:
     return np.array([(i + 0.5) * RES, (j + 0.5) * RES])
 
 
-@pytest.fixture()
-def services() -> MissionServices:
+def _seen_flat_services(**mission_keys) -> MissionServices:
+    """Services over the 2 m x 2 m map, every cell observed and traversable, none stood on."""
     mission = Mission.model_validate({
         "terraprobe": 1, "name": "safety", "world": {"bounds": [0.0, 0.0, 2.0, 2.0]},
-        "goal": {"position": [1.5, 1.5]},
+        "goal": {"position": [1.5, 1.5]}, **mission_keys,
     })
     mapper = mapper_for(mission)
     mapper.observed[...] = True
@@ -53,6 +53,11 @@ def services() -> MissionServices:
     s.stood_on[...] = False
     s.invalidate()
     return s
+
+
+@pytest.fixture()
+def services() -> MissionServices:
+    return _seen_flat_services()
 
 
 def test_observed_traversable_ground_is_safe(services):
@@ -247,16 +252,8 @@ def test_a_give_up_near_a_point_avoids_the_unprobed_ground_within_a_metre_of_it(
     """``avoid_region(id, why, near)``: a try that failed at one end of a partly pressed strip
     gives up the strip's unprobed cells within ``GIVE_UP_RADIUS`` (1 m: reach and footprint)
     of that point; unprobed cells farther off stay questionable, for a press from elsewhere."""
-    mission = Mission.model_validate({
-        "terraprobe": 1, "name": "safety", "world": {"bounds": [0.0, 0.0, 2.0, 2.0]},
-        "goal": {"position": [1.5, 1.5]}, "probing": {"coverage": 0.5},
-    })
-    mapper = mapper_for(mission)
-    mapper.observed[...] = True
-    mapper.map["traversability"][...] = 1.0
-    s = MissionServices(mission=mission, rig=StandingRig(), mapper=mapper, segmenter=None,
-                        path_planner=None, probe_planner=None, force_sensor=None)
-    s.stood_on[...] = False
+    s = _seen_flat_services(probing={"coverage": 0.5})
+    mapper = s.mapper
     codes = np.zeros(mapper.map.geometry.shape, dtype=np.int8)
     codes[2:38, 19:22] = 1  # a strip x 0.1 .. 1.9 m at y ~ 1.0 m
     mapper.relabel(codes, Box(0, 40, 0, 40))
