@@ -9,8 +9,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
 from terraprobe.errors import NoPathError
-from terraprobe.navigation import points_ahead, pursuit_command, wrap_angle
-from terraprobe.services import PluginCallError
+from terraprobe.navigation import points_ahead, pursuit_command, turn_rate, wrap_angle
+from terraprobe.services import Hazard, HazardKind, PluginCallError, SafetyPolicy
 
 
 def step_poses(pose, forward: float, yaw_rate: float, dt: float) -> np.ndarray:
@@ -49,23 +49,26 @@ class PathDriver:
     def __init__(self, behaviour: MissionBehaviour, params: FollowParams) -> None:
         self.behaviour = behaviour
         self.params = params
-        self._memo = InputsMemo()  # ((forward, yaw rate), status, message)
+        self._memo = InputsMemo()  # ((forward, yaw rate), status, message, hazard)
+        #: What stopped the last step (None: it went on).
+        self.hazard: Hazard | None = None
 
     def step(self, points: np.ndarray) -> tuple[Status, str]:
         """RUNNING while moving or turning, FAILURE (with the reason) when it had to stop."""
         services = self.behaviour.services
         state = services.rig.state()
-        policy = services.policy.allow_questionable
-        if not self._memo.holds(services, state, points, policy):
-            self._memo.remember(services, state, points, self._compute(points, state), policy)
-        command, status, message = self._memo.value
+        if not self._memo.holds(services, state, points):
+            self._memo.remember(services, state, points, self._compute(points, state))
+        command, status, message, self.hazard = self._memo.value
         services.rig.set_velocity(*command)
         return status, message
 
-    def _compute(self, points: np.ndarray, state) -> tuple[tuple[float, float], Status, str]:
+    def _compute(self, points: np.ndarray, state) -> tuple[tuple[float, float], Status, str, Hazard | None]:
         services = self.behaviour.services
         params = self.params
-        forward, yaw_rate = pursuit_command(state.pose, points, services.mission.robot.speed, params.lookahead)
+        limits = services.rig.speed_limits
+        forward, yaw_rate = pursuit_command(state.pose, points, min(services.mission.robot.speed, limits.forward),
+                                            params.lookahead, max_yaw_rate=limits.yaw_rate)
         if forward > 0:
             ahead = points_ahead(points, state.pose.xy, params.check_distance,
                                  services.mapper.map.geometry.resolution * 2)
@@ -77,11 +80,12 @@ class PathDriver:
             if found is not None:
                 k, problem = found
                 point = ahead[k]
-                if problem == "unobserved ground":
+                if problem.kind is HazardKind.UNSEEN:
                     services.note_unseen(point)
                 # rotating on the spot keeps the feet where they are: look before stepping
-                return (0.0, yaw_rate), Status.FAILURE, f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})"
-        return (forward, yaw_rate), Status.RUNNING, f"v={forward:.2f} m/s w={yaw_rate:.2f} rad/s"
+                return ((0.0, yaw_rate), Status.FAILURE, f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})",
+                        problem)
+        return (forward, yaw_rate), Status.RUNNING, f"v={forward:.2f} m/s w={yaw_rate:.2f} rad/s", None
 
 
 class FollowPath(MissionBehaviour):
@@ -94,9 +98,11 @@ class FollowPath(MissionBehaviour):
         super().__init__(name, params, context)
         self._driver = PathDriver(self, self.params)
 
+    def safety_policy(self) -> SafetyPolicy:
+        """``trust_vision`` lets the footprint onto questionable ground no press spoke for."""
+        return SafetyPolicy(allow_questionable=self.params.trust_vision)
+
     def update(self) -> Status:
-        # the running follower sets the safety policy, so two followers in one tree may differ
-        self.services.policy.allow_questionable = self.params.trust_vision
         path = self.get("path")
         if path is None:
             self.services.rig.stop()
@@ -151,7 +157,7 @@ class Approach(MissionBehaviour):
                 services.rig.stop()
                 self.feedback_message = f"in reach: {distance:.2f} m"
                 return Status.SUCCESS
-            services.rig.set_velocity(0.0, float(np.clip(1.5 * bearing, -0.8, 0.8)))
+            services.rig.set_velocity(0.0, turn_rate(bearing, services.rig.speed_limits.yaw_rate))
             self.feedback_message = f"turning to face the probe point ({bearing:.2f} rad)"
             return Status.RUNNING
         if self._path is None or len(self._path) < 2:
@@ -171,7 +177,8 @@ class Approach(MissionBehaviour):
         status, self.feedback_message = self._driver.step(self._path)
         if status == Status.FAILURE:
             self._path = None  # replan from here next tick
-            return Status.RUNNING if "unobserved" in self.feedback_message else Status.FAILURE
+            # unseen ground ahead is looked at on the next tick; anything else ends the approach
+            return Status.RUNNING if self._driver.hazard.kind is HazardKind.UNSEEN else Status.FAILURE
         return status
 
     def terminate(self, new_status: Status) -> None:

@@ -62,6 +62,8 @@ class PlanPathParams(BaseModel):
 
 #: m the robot may stray from its path before it replans from where it stands.
 OFF_PATH_M = 0.3
+#: m beyond the footprint radius searched for a free cell when the robot stands on a lethal one.
+ESCAPE_SEARCH_M = 0.3
 
 
 class PlanPath(MissionBehaviour):
@@ -110,7 +112,7 @@ class PlanPath(MissionBehaviour):
             except StartBlockedError:
                 # the robot stands on a lethal cell (an inflated margin, a region that just turned
                 # lethal): leave by the nearest free cell, as Nav2 clears the robot's footprint
-                escape = nearest_free(costmap, start, services.footprint_radius + 0.3)
+                escape = nearest_free(costmap, start, services.footprint_radius + ESCAPE_SEARCH_M)
                 if escape is None:
                     raise
                 path = services.call(label, services.path_planner.plan, costmap, escape, goal)

@@ -12,7 +12,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import MissionBehaviour, Status
 from terraprobe.behaviours.motion import scattered, step_poses
-from terraprobe.navigation import ProgressChecker, pursuit_command, trail_back, wrap_angle
+from terraprobe.navigation import ProgressChecker, pursuit_command, trail_back, turn_rate, wrap_angle
 from terraprobe.rig import ArmPhase
 from terraprobe.types import Pose2D
 
@@ -154,7 +154,9 @@ class BackUp(MissionBehaviour):
             return self._face_unseen(pose)
         # pure pursuit for the robot's rear: the same yaw rate turns both ends alike
         rear = Pose2D(pose.x, pose.y, pose.yaw + np.pi)
-        forward, yaw_rate = pursuit_command(rear, self._path, self.params.speed, self.params.lookahead)
+        limits = services.rig.speed_limits
+        forward, yaw_rate = pursuit_command(rear, self._path, min(self.params.speed, limits.forward),
+                                            self.params.lookahead, max_yaw_rate=limits.yaw_rate)
         if forward > 0 and not self._backing_out:
             # the trail bears the robot; a step that strays a few centimetres off it must not
             # touch ground the map holds lethal (unseen cells at the trail's rim are not refused:
@@ -174,7 +176,7 @@ class BackUp(MissionBehaviour):
         if look is not None and float(np.linalg.norm(look - pose.xy)) <= FACE_WITHIN_M:
             bearing = wrap_angle(math.atan2(look[1] - pose.y, look[0] - pose.x) - pose.yaw)
             if abs(bearing) > self.params.facing:
-                services.rig.set_velocity(0.0, float(np.clip(1.5 * bearing, -0.8, 0.8)))
+                services.rig.set_velocity(0.0, turn_rate(bearing, services.rig.speed_limits.yaw_rate))
                 self.feedback_message = f"backed up; turning to the unseen ground ({bearing:.2f} rad)"
                 return Status.RUNNING
         services.rig.stop()

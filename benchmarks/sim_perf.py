@@ -14,6 +14,7 @@ Run: ``python -m terraprobe.benchmarks.sim_perf`` (or ``python benchmarks/sim_pe
 from __future__ import annotations
 
 import json
+import math
 import statistics
 import time
 
@@ -42,7 +43,7 @@ def _rig(**params):
 
 
 def _walk(rig, sim_s: float, camera: bool) -> float:
-    rig.set_velocity(0.4, 0.0)
+    rig.set_velocity(0.4, 0.0, deadline=math.inf)
     if camera:
         rig.frame()  # the camera starts (its renderers fork) outside the timed walk
     t0 = time.perf_counter()
@@ -66,7 +67,7 @@ def run(repeats: int = 5) -> dict[str, float]:
             rig.close()
         rig = _rig(camera_latency=0.0)
         try:
-            rig.set_velocity(0.4, 0.0)
+            rig.set_velocity(0.4, 0.0, deadline=math.inf)
             rig.step(2.0)
             rig.frame()  # the first frame builds the per-pixel rays and shading tables
             times = []

@@ -37,7 +37,7 @@ from collections import deque
 
 import numpy as np
 
-from terraprobe.rig import ArmPhase, ArmStatus, GroundTruth, Rig
+from terraprobe.rig import ArmPhase, ArmStatus, Footprint, GroundTruth, Rig, SpeedLimits
 from terraprobe.sim import camera as cam
 from terraprobe.sim.camera_stream import CameraStream
 from terraprobe.sim.arm import LEAN, STOW, ProbeArmFSM, tipping_limit
@@ -45,7 +45,8 @@ from terraprobe.sim.crust import TAU as LOAD_TAU
 from terraprobe.sim.gait import GaitParams, TrotGait
 from terraprobe.sim.materials import resolve_materials
 from terraprobe.sim.params import PybulletRigParams
-from terraprobe.sim.robot import ARM_BASE_LEN, ARM_MOUNT, FOOT_RADIUS, LEGS, ArmGeometry, write_urdf
+from terraprobe.sim.robot import (ARM_BASE_LEN, ARM_MOUNT, FOOT_RADIUS, HIP_XY, LEGS, THIGH_OFFSET, TRUNK_HALF,
+                                  ArmGeometry, write_urdf)
 from terraprobe.sim.world import build_world
 from terraprobe.types import Fall, ForceSample, Pose2D, RGBDFrame, RobotState
 
@@ -56,6 +57,13 @@ CAMERA_MOUNT = (0.33, 0.0, 0.04)
 FALL_TILT = 0.6  # rad
 FALL_HEIGHT = 0.22  # m, trunk COM above the nominal ground
 SAMPLE_BUFFER_S = 30.0  # s of tip samples kept
+#: The AlienGo's body on the ground (m): the feet, under the hips and thigh offsets, lie within
+#: 0.28 m of the base centre, so a 0.3 m disk covers them as they swing; the box is the trunk's
+#: length by the feet's outer edges.
+FOOTPRINT = Footprint(radius=0.3, length=2 * TRUNK_HALF[0],
+                      width=2 * (float(abs(HIP_XY[:, 1]).max() + abs(THIGH_OFFSET).max()) + FOOT_RADIUS))
+#: The trot gait walks up to 1 m/s; the heading controller turns at up to 0.8 rad/s.
+SPEED_LIMITS = SpeedLimits(forward=1.0, yaw_rate=0.8)
 
 
 class PybulletRig(Rig):
@@ -129,6 +137,7 @@ class PybulletRig(Rig):
         self._t = 0.0
         self._steps = 0
         self._cmd = (0.0, 0.0)
+        self._cmd_deadline = 0.0  # mission time (s) the current command holds until
         self._heading = syaw
         self._shift = np.zeros(2)  # trunk lean over the feet (base frame, m)
         self._shift_goal = np.zeros(2)
@@ -178,6 +187,8 @@ class PybulletRig(Rig):
         dec = self.params.control_decimation
         stream = self._stream
         for _ in range(n):
+            if self._t >= self._cmd_deadline - 1e-9:
+                self._cmd = (0.0, 0.0)  # no fresh command in time: stand
             self._physics_step(control=self._steps % dec == 0)
             if stream is not None and self._t >= self._next_capture - 1e-9:
                 stream.capture(self._t, self.camera_pose())
@@ -356,12 +367,22 @@ class PybulletRig(Rig):
                                 maxVelocity=1.5, physicsClientId=c)
 
     # ------------------------------------------------------------------------------- commands
-    def set_velocity(self, forward: float, yaw_rate: float) -> None:
-        """Command forward speed (m/s) and yaw rate (rad/s). Ignored while the arm is out of
-        its stowed pose: the robot stands still while probing."""
+    @property
+    def footprint(self) -> Footprint:
+        return FOOTPRINT
+
+    @property
+    def speed_limits(self) -> SpeedLimits:
+        return SPEED_LIMITS
+
+    def set_velocity(self, forward: float, yaw_rate: float, deadline: float | None = None) -> None:
+        """Command forward speed (m/s) and yaw rate (rad/s), clipped to :data:`SPEED_LIMITS`,
+        until mission time ``deadline`` (s). Ignored while the arm is out of its stowed pose:
+        the robot stands still while probing."""
         if self._arm.phase is not ArmPhase.STOWED:
             return  # stand still while probing
-        self._cmd = (float(forward), float(yaw_rate))
+        self._cmd = SPEED_LIMITS.clip(float(forward), float(yaw_rate))
+        self._cmd_deadline = self.command_deadline(deadline)
 
     def stop(self) -> None:
         self._cmd = (0.0, 0.0)

@@ -16,6 +16,16 @@ def wrap_angle(angle: float) -> float:
     return math.atan2(math.sin(angle), math.cos(angle))
 
 
+#: 1/s: a turn on the spot commands this many rad/s per rad of bearing still to turn.
+TURN_GAIN = 1.5
+
+
+def turn_rate(bearing: float, max_yaw_rate: float) -> float:
+    """Yaw rate (rad/s) that turns the base on the spot through ``bearing`` (rad): proportional,
+    at most ``max_yaw_rate`` (rad/s, the rig's limit) either way."""
+    return float(min(max_yaw_rate, max(-max_yaw_rate, TURN_GAIN * bearing)))
+
+
 def nearest_index(path: np.ndarray, xy: np.ndarray) -> int:
     """Index of the path point nearest to ``xy``."""
     d = path - xy

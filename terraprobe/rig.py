@@ -1,8 +1,11 @@
-"""The robot as the mission sees it: sensors, locomotion, probing arm, clock.
+"""The robot as the mission sees it: a few small capabilities, which a :class:`Rig` sums.
 
 The core never imports ``terraprobe.sim``; it talks to a :class:`Rig`, which the pybullet rig
 implements and a real robot can implement too (register it with the ``terraprobe_rigs`` hook).
-Every time is on the mission clock (simulated time in simulation), in seconds.
+The capabilities: :class:`Clock`; :class:`Base` (motion commands that hold until a deadline, the
+body's :class:`Footprint` and :class:`SpeedLimits`); :class:`Camera`; :class:`Arm` with its
+force stream; :class:`GroundTruthSource` (simulated rigs only). Code that needs one capability
+takes that one. Every time is on the mission clock (simulated time in simulation), in seconds.
 """
 
 from __future__ import annotations
@@ -51,10 +54,43 @@ class GroundTruth:
     ground: str  # hard | soft | collapsible | pit
 
 
-class Rig(ABC):
-    """A robot with an RGB-D camera, planar locomotion and a 2-DoF force-sensing probe arm."""
+#: s of mission time a velocity command holds when it names no deadline: two and a half ticks
+#: at the paper's 5 Hz, so one late tick does not stop the robot and a stalled one does.
+COMMAND_TIMEOUT_S = 0.5
 
-    #: The rig's control period is free; the runner steps it by the mission's tick period.
+
+@dataclass(frozen=True)
+class Footprint:
+    """The robot's body on the ground (m), stated by the rig and used by everything that keeps
+    the robot off cells. ``radius``: the disk about the base centre that the feet cover while
+    walking; lethal cells are inflated by it and every step is tested with it. ``length`` x
+    ``width``: the box of the trunk and legs, ``length`` along the base's x axis."""
+
+    radius: float
+    length: float
+    width: float
+
+    def __post_init__(self) -> None:
+        for name in ("radius", "length", "width"):
+            value = getattr(self, name)
+            if not 0 < value < 10:
+                raise ValueError(f"footprint {name} must lie in (0, 10) m, got {value!r}")
+
+
+@dataclass(frozen=True)
+class SpeedLimits:
+    """The fastest the base may be commanded: forward speed (m/s, either way), yaw rate (rad/s)."""
+
+    forward: float
+    yaw_rate: float
+
+    def clip(self, forward: float, yaw_rate: float) -> tuple[float, float]:
+        """``(forward, yaw_rate)`` clipped to the limits, signs kept."""
+        return (min(self.forward, max(-self.forward, forward)), min(self.yaw_rate, max(-self.yaw_rate, yaw_rate)))
+
+
+class Clock(ABC):
+    """The mission clock, and the one way it advances."""
 
     @property
     @abstractmethod
@@ -65,19 +101,34 @@ class Rig(ABC):
     def step(self, duration: float) -> None:
         """Advance the rig by ``duration`` seconds, executing the current commands."""
 
+
+class Base(ABC):
+    """Planar locomotion: the base's state, velocity commands that hold until a deadline, the
+    body's footprint and speed limits, and whether it fell.
+
+    A velocity command holds until its deadline: a rig stops the base by itself when no fresh
+    command has come by then (the cmd_vel watchdog of every real robot driver), so a slow or
+    stalled tick never leaves the robot walking on what it saw long ago."""
+
+    @property
+    @abstractmethod
+    def footprint(self) -> Footprint:
+        """The robot's body on the ground (m)."""
+
+    @property
+    @abstractmethod
+    def speed_limits(self) -> SpeedLimits:
+        """The fastest the base may be commanded."""
+
     @abstractmethod
     def state(self) -> RobotState:
         """The base's current pose and motion."""
 
     @abstractmethod
-    def frame(self) -> RGBDFrame:
-        """The newest RGB-D frame. Its ``stamp`` and ``camera_pose`` are those of its capture,
-        which may lie before :attr:`time` (a camera delivers frames with some latency); asked
-        again before a newer frame arrives, a rig may return the same frame."""
-
-    @abstractmethod
-    def set_velocity(self, forward: float, yaw_rate: float) -> None:
-        """Command planar motion in the base frame: forward speed (m/s), yaw rate (rad/s)."""
+    def set_velocity(self, forward: float, yaw_rate: float, deadline: float | None = None) -> None:
+        """Command planar motion in the base frame: forward speed (m/s), yaw rate (rad/s), until
+        mission time ``deadline`` (s; None: now + :data:`COMMAND_TIMEOUT_S`). Past the deadline
+        with no newer command the rig stops the base."""
 
     @abstractmethod
     def stop(self) -> None:
@@ -88,7 +139,24 @@ class Rig(ABC):
     def peak_foot_load(self) -> float:
         """The largest sustained normal load one foot puts on the ground while walking (N)."""
 
-    # --- probing arm -----------------------------------------------------------------------
+    @abstractmethod
+    def fall(self) -> Fall | None:
+        """The fall, once the robot has fallen (trunk drop, tilt, trunk contact); else None."""
+
+
+class Camera(ABC):
+    """The RGB-D camera."""
+
+    @abstractmethod
+    def frame(self) -> RGBDFrame:
+        """The newest RGB-D frame. Its ``stamp`` and ``camera_pose`` are those of its capture,
+        which may lie before the clock's time (a camera delivers frames with some latency);
+        asked again before a newer frame arrives, a rig may return the same frame."""
+
+
+class Arm(ABC):
+    """The 2-DoF force-sensing probe arm (paper 5.3) and its raw force stream."""
+
     @abstractmethod
     def arm_probe(self, target: tuple[float, float]) -> None:
         """Start the probing motion at ``target`` (map frame, m): yaw, pitch down, hold."""
@@ -109,14 +177,22 @@ class Rig(ABC):
     def tip_samples(self, since: float) -> list[ForceSample]:
         """Raw tip normal-force samples (N) with stamps strictly after ``since`` (s)."""
 
-    # --- safety and evaluation -------------------------------------------------------------
-    @abstractmethod
-    def fall(self) -> Fall | None:
-        """The fall, once the robot has fallen (trunk drop, tilt, trunk contact); else None."""
+
+class GroundTruthSource:
+    """What lies under a point: simulated rigs only, for evaluation, never for decisions."""
 
     def ground_truth(self, x: float, y: float) -> GroundTruth | None:
         """What lies under (x, y) in the map frame; None when the rig cannot know (real robot)."""
         return None
+
+
+class Rig(Clock, Base, Camera, Arm, GroundTruthSource):
+    """A robot with every capability: clock, base, RGB-D camera, probe arm, and (simulated rigs)
+    ground truth. The runner steps it by the mission's tick period."""
+
+    def command_deadline(self, deadline: float | None) -> float:
+        """Until when (mission time, s) a command given now with ``deadline`` holds."""
+        return self.time + COMMAND_TIMEOUT_S if deadline is None else float(deadline)
 
     def close(self) -> None:
         """Release the rig's resources. Idempotent."""
@@ -134,6 +210,14 @@ class RigWrapper(Rig):
     def time(self) -> float:
         return self.inner.time
 
+    @property
+    def footprint(self) -> Footprint:
+        return self.inner.footprint
+
+    @property
+    def speed_limits(self) -> SpeedLimits:
+        return self.inner.speed_limits
+
     def step(self, duration: float) -> None:
         self.inner.step(duration)
 
@@ -143,8 +227,8 @@ class RigWrapper(Rig):
     def frame(self) -> RGBDFrame:
         return self.inner.frame()
 
-    def set_velocity(self, forward: float, yaw_rate: float) -> None:
-        self.inner.set_velocity(forward, yaw_rate)
+    def set_velocity(self, forward: float, yaw_rate: float, deadline: float | None = None) -> None:
+        self.inner.set_velocity(forward, yaw_rate, deadline)
 
     def stop(self) -> None:
         self.inner.stop()

@@ -32,7 +32,7 @@ from terraprobe.plugins_api import PluginContext
 from terraprobe.report import Outcome, Report, write_report
 from terraprobe.rig import ArmPhase
 from terraprobe.errors import PluginError
-from terraprobe.services import PLUGIN_CALL_TIMEOUT_S, MissionServices
+from terraprobe.services import PLUGIN_CALL_TIMEOUT_S, MissionServices, SafetyPolicy
 from terraprobe.trees import build_tree
 
 #: Consecutive ticks without a path, robot standing, before the mission ends ``no_path``.
@@ -65,6 +65,24 @@ class TickInfo:
     status: str
     goal_distance: float
     probes: int
+
+
+def tree_safety_policy(root: py_trees.behaviour.Behaviour) -> SafetyPolicy:
+    """The mission's safety policy, set once from the tree: every behaviour with a
+    ``safety_policy()`` method states what it needs, and they must agree (a tree that trusts
+    vision in one follower and not in another has no one answer to what the footprint may enter).
+    None of them: :class:`SafetyPolicy`'s defaults (unknown, lethal and unprobed ground refused)."""
+    stated: dict[str, SafetyPolicy] = {}
+    for node in root.iterate():
+        policy = node.safety_policy() if callable(getattr(node, "safety_policy", None)) else None
+        if policy is not None:
+            stated[node.name] = policy
+    distinct = {repr(p) for p in stated.values()}
+    if len(distinct) > 1:
+        said = ", ".join(f"{name!r}: {policy}" for name, policy in stated.items())
+        raise PluginError(f"tree {root.name}", "safety_policy",
+                          f"its behaviours ask for different safety policies ({said}); a mission has one")
+    return next(iter(stated.values()), SafetyPolicy())
 
 
 def _checked_update(behaviour: py_trees.behaviour.Behaviour) -> Callable[[], py_trees.common.Status]:
@@ -160,6 +178,7 @@ class MissionRunner:
         )
         context.services = self.services
         root = build_tree(mission.tree, self.registry, context)
+        self.services.policy = tree_safety_policy(root)
         for node in root.iterate():
             if not isinstance(node, (py_trees.composites.Composite, py_trees.decorators.Decorator)):
                 node.update = _checked_update(node)

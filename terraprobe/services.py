@@ -7,6 +7,7 @@ returns NaN or hangs is named and turned into an ``aborted`` mission.
 
 from __future__ import annotations
 
+import enum
 import math
 import time
 from collections.abc import Callable
@@ -23,10 +24,6 @@ from terraprobe.rig import ArmPhase, Rig
 from terraprobe.schema import Mission
 from terraprobe.terrain.costmap import Costmap
 from terraprobe.terrain.grid import GridGeometry, regrid_array
-
-#: Radius of the disk the robot's feet and body cover (m); AlienGo: ~0.65 m x 0.3 m trunk, legs
-#: a little wider. Lethal cells are inflated by it and the safety check tests it.
-FOOTPRINT_RADIUS = 0.3
 
 #: Extra clearance (m) the planner keeps from lethal cells beyond the footprint, so that the
 #: few centimetres by which the gait strays from the path never put a foot on them.
@@ -60,10 +57,33 @@ class PluginCallError(Exception):
     """A plugin call raised, hung or returned an unusable value; the message names it."""
 
 
+class HazardKind(enum.Enum):
+    """What makes a footprint unsafe (DESIGN section 3), in the order they are reported."""
+
+    OUTSIDE_MAP = "outside the map"
+    UNSEEN = "unobserved ground"
+    LETHAL = "lethal ground"
+    AVOIDED = "avoided region"
+    UNPROBED = "questionable region not probed"
+
+
+class Hazard(str):
+    """Why a footprint is unsafe: the text a person reads (``"avoided region 3 (could not be
+    probed)"``) and, in :attr:`kind`, what code decides on; code never parses the text."""
+
+    kind: HazardKind
+
+    def __new__(cls, kind: HazardKind, text: str | None = None) -> "Hazard":
+        hazard = super().__new__(cls, kind.value if text is None else text)
+        hazard.kind = kind
+        return hazard
+
+
 @dataclass
 class SafetyPolicy:
     """What the footprint may enter. Unknown and lethal are never allowed; questionable ground
-    (a questionable class whose collapsibility is unknown) only when the tree trusts vision."""
+    (a questionable class whose collapsibility is unknown) only when the tree trusts vision. The
+    runner sets it once, from the tree (``terraprobe.runner.tree_safety_policy``)."""
 
     allow_questionable: bool = False
 
@@ -80,7 +100,9 @@ class MissionServices:
     probe_planner: Any
     force_sensor: Any
     recorder: Any = None
-    footprint_radius: float = FOOTPRINT_RADIUS
+    #: m: the disk the feet cover (lethal cells are inflated by it, every step is tested with it);
+    #: None: the rig's ``footprint.radius``, its one owner.
+    footprint_radius: float | None = None
     policy: SafetyPolicy = field(default_factory=SafetyPolicy)
     abort_reason: str | None = None
     no_path_reason: str | None = None
@@ -124,6 +146,8 @@ class MissionServices:
     _worker: CallThread = field(default_factory=lambda: CallThread("terraprobe-plugin-call"))
 
     def __post_init__(self) -> None:
+        if self.footprint_radius is None:
+            self.footprint_radius = float(self.rig.footprint.radius)
         self._geometry = self.mapper.map.geometry
         self.stood_on = np.zeros(self._geometry.shape, dtype=bool)
         self.blind = np.zeros(self._geometry.shape, dtype=bool)
@@ -371,7 +395,7 @@ class MissionServices:
         rim = int(np.abs(disk_offsets(self.footprint_radius, grid.geometry.resolution)).max()) + 1
         return np.pad(flags, rim), rim
 
-    def path_problem(self, points: np.ndarray) -> tuple[int, str] | None:
+    def path_problem(self, points: np.ndarray) -> tuple[int, Hazard] | None:
         """The first of (N, 2) footprint centres ``points`` (m) that would be unsafe, as
         (index, why), or None when all are safe.
 
@@ -408,11 +432,11 @@ class MissionServices:
         k = int(np.argmax(bad))
         f = flags[k]
         if inside is not None and not inside[k].any():
-            return k, "outside the map"
+            return k, Hazard(HazardKind.OUTSIDE_MAP)
         if np.any(f & UNSEEN):
-            return k, "unobserved ground"
+            return k, Hazard(HazardKind.UNSEEN)
         if np.any(f & LETHAL):
-            return k, "lethal ground"
+            return k, Hazard(HazardKind.LETHAL)
         # the flags left are AVOIDED or UNPROBED, on region cells: name the lowest id
         avoided = (f & AVOIDED) > 0
         hit = avoided if avoided.any() else f > 0
@@ -421,8 +445,8 @@ class MissionServices:
         if avoided.any():
             regions = self.mapper.regions
             why = {regions.resolve(r): w for r, w in self.avoid_regions.items()}.get(rid, "could not be probed")
-            return k, f"avoided region {rid} ({why})"
-        return k, f"questionable region {rid} not probed"
+            return k, Hazard(HazardKind.AVOIDED, f"avoided region {rid} ({why})")
+        return k, Hazard(HazardKind.UNPROBED, f"questionable region {rid} not probed")
 
     def lethal_under(self, points: np.ndarray) -> np.ndarray:
         """Per (N, 2) footprint centre ``points`` (m): whether the footprint there holds a
@@ -435,7 +459,7 @@ class MissionServices:
             out[k] = bool(np.any(flags[cells[:, 0], cells[:, 1]] & (LETHAL | AVOIDED)))
         return out
 
-    def footprint_problem(self, xy: np.ndarray) -> str | None:
+    def footprint_problem(self, xy: np.ndarray) -> Hazard | None:
         """Why the footprint at ``xy`` (m) would be unsafe, or None when it is safe
         (see :meth:`path_problem`)."""
         found = self.path_problem(np.asarray(xy, dtype=np.float64).reshape(1, 2))

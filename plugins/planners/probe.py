@@ -4,9 +4,9 @@
    voxel down-sampling); each occupied voxel keeps the region cell nearest its centroid, so every
    candidate lies inside the region even when the region is concave.
 2. A candidate point is probe-able from a *stand*: a base position whose footprint (a disk of
-   ``footprint_radius`` m) covers no lethal, unknown or questionable cell, no cell of the region
-   itself and nothing outside the map, with the point at a horizontal distance inside the arm's
-   ``reach`` band. Stands are sampled on the ray from the point toward the robot and on rays
+   ``footprint_radius`` m: by default the rig's footprint radius plus ``stand_clearance``) covers
+   no lethal, unknown or questionable cell, no cell of the region itself and nothing outside the
+   map, with the point at a horizontal distance inside the arm's ``reach`` band. Stands are sampled on the ray from the point toward the robot and on rays
    turned from it by ``stand_angles_deg`` (all round by default, so a blocked near side leaves the
    far sides), at ``stand_samples`` distances across the band less ``stand_margin`` at each end,
    each moved to the centre of its map cell (where a path to it ends), plus the robot's own
@@ -42,8 +42,11 @@ class NearestParams(BaseModel):
 
     spacing: float = Field(default=0.2, gt=0, le=5.0)
     """Down-sampling grid spacing (m)."""
-    footprint_radius: float = Field(default=0.35, ge=0, le=3.0)
-    """Radius of the disk the standing robot occupies (m)."""
+    footprint_radius: float | None = Field(default=None, ge=0, le=3.0)
+    """Radius of the disk a stand must keep clear (m); None: the rig's footprint radius plus
+    ``stand_clearance``."""
+    stand_clearance: float = Field(default=0.05, ge=0, le=1.0)
+    """Kept clear beyond the rig's footprint radius (m): the robot stops a few cm from its stand."""
     stand_samples: int = Field(default=5, ge=1, le=50)
     """Stand positions tried per ray, evenly across the reach band less ``stand_margin``."""
     stand_margin: float = Field(default=0.03, ge=0, le=0.5)
@@ -133,6 +136,13 @@ class NearestProbePlanner(ProbePlanner):
 
     def __init__(self, params: NearestParams | dict | None = None, context: PluginContext | None = None):
         self.params = as_params(NearestParams, params)
+        rig = context.rig if context is not None else None
+        if self.params.footprint_radius is not None:
+            self.radius = float(self.params.footprint_radius)
+        elif rig is not None:
+            self.radius = float(rig.footprint.radius) + self.params.stand_clearance
+        else:
+            raise ValueError("nearest: no rig to take the footprint from: pass footprint_radius (m)")
 
     def plan(self, region_cells, robot, reach, costmap: Costmap) -> ProbeTarget:
         p = self.params
@@ -154,11 +164,11 @@ class NearestProbePlanner(ProbePlanner):
         stands, owner = self._stands(candidates, robot_xy, lo_r, hi_r, geo)
 
         # standability on a box around the candidates, grown by reach + footprint
-        grow = rmax + p.footprint_radius + 2 * res
+        grow = rmax + self.radius + 2 * res
         lo = geo.world_to_cell((candidates.min(axis=0) - grow)[None, :])[0]
         hi = geo.world_to_cell((candidates.max(axis=0) + grow)[None, :])[0] + 1
         box = (int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1]))
-        ok_mask = standable_mask(costmap, box, p.footprint_radius, cells)
+        ok_mask = standable_mask(costmap, box, self.radius, cells)
         sij = geo.world_to_cell(stands) - np.array([box[0], box[2]])
         in_box = (sij[:, 0] >= 0) & (sij[:, 0] < ok_mask.shape[0]) & (sij[:, 1] >= 0) & (sij[:, 1] < ok_mask.shape[1])
         valid = np.zeros(len(stands), dtype=bool)
@@ -170,7 +180,7 @@ class NearestProbePlanner(ProbePlanner):
             raise NoProbePointError(
                 f"nearest: none of the region's {len(candidates)} probe candidates (spacing {p.spacing} m) "
                 f"can be reached from a standable pose (reach {rmin}-{rmax} m, footprint radius "
-                f"{p.footprint_radius} m clear of lethal, unknown and questionable cells)"
+                f"{self.radius:g} m clear of lethal, unknown and questionable cells)"
             )
         stand_dist = np.linalg.norm(stands - robot_xy, axis=1)
         if p.metric == "path":

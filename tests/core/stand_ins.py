@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from terraprobe.services import MissionServices
 from terraprobe.terrain import Costmap
-from terraprobe.rig import ArmPhase, ArmStatus
+from terraprobe.rig import ArmPhase, ArmStatus, Footprint, SpeedLimits
 from terraprobe.types import Pose2D, RobotState
 
 
@@ -18,7 +18,10 @@ class StandInRig:
     def state(self) -> RobotState:
         return RobotState(Pose2D(*self.xy, 0.0), 0.45, 0.0, 0.0, 0.0, self.time)
 
-    def set_velocity(self, forward: float, yaw_rate: float) -> None:
+    footprint = Footprint(0.3, 0.65, 0.32)
+    speed_limits = SpeedLimits(1.0, 0.8)
+
+    def set_velocity(self, forward: float, yaw_rate: float, deadline: float | None = None) -> None:
         self.command = (forward, yaw_rate)
 
     def stop(self) -> None:

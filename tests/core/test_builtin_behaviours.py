@@ -49,6 +49,25 @@ def test_vision_only_never_probes(registry):
     assert follow.params.trust_vision is True
 
 
+@pytest.mark.parametrize("tree, trusts", [("default", False), ("vision-only", True), ("cautious", False)])
+def test_the_safety_policy_is_set_once_from_the_tree(registry, tree, trusts):
+    from terraprobe.runner import tree_safety_policy
+
+    policy = tree_safety_policy(build_tree(tree, registry, PluginContext(mission=None)))
+    assert policy.allow_questionable is trusts
+
+
+def test_a_tree_whose_followers_disagree_on_the_policy_is_refused(registry):
+    from terraprobe.errors import PluginError
+    from terraprobe.runner import tree_safety_policy
+
+    spec = {"sequence": "both", "children": [
+        {"behaviour": "follow-path", "name": "trusting", "with": {"trust_vision": True}},
+        {"behaviour": "follow-path", "name": "careful"}]}
+    with pytest.raises(PluginError, match="'trusting': .*allow_questionable=True.*'careful': .*allow_questionable=False"):
+        tree_safety_policy(build_tree(spec, registry, PluginContext(mission=None)))
+
+
 def test_behaviours_declare_their_blackboard_keys(registry):
     root = build_tree("default", registry, PluginContext(mission=None))
     probe = next(b for b in root.iterate() if b.name == "probe")

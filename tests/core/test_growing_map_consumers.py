@@ -14,7 +14,7 @@ from terraprobe.plugins.planners.grid_planners import DijkstraPlanner
 from terraprobe.schema import Mission
 from terraprobe.services import MissionServices
 from terraprobe.terrain import Costmap, GridGeometry, optical_pose
-from terraprobe.rig import ArmPhase, ArmStatus
+from terraprobe.rig import ArmPhase, ArmStatus, Footprint
 from terraprobe.types import CameraIntrinsics, Pose2D, RGBDFrame, RobotState
 
 K = CameraIntrinsics(fx=70.0, fy=70.0, cx=39.5, cy=29.5, width=80, height=60)
@@ -22,6 +22,7 @@ K = CameraIntrinsics(fx=70.0, fy=70.0, cx=39.5, cy=29.5, width=80, height=60)
 
 class StandingRig:
     time = 0.0
+    footprint = Footprint(0.3, 0.65, 0.32)
 
     def state(self) -> RobotState:
         return RobotState(Pose2D(0.0, 0.0, 0.0), 0.45, 0.0, 0.0, 0.0, 0.0)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from terraprobe.odometry import MapFrameRig, Planar
-from terraprobe.rig import ArmPhase, ArmStatus, GroundTruth, Rig
+from terraprobe.rig import ArmPhase, ArmStatus, Footprint, GroundTruth, Rig, SpeedLimits
 from terraprobe.types import CameraIntrinsics, Pose2D, RGBDFrame, RobotState
 
 
@@ -36,11 +36,13 @@ class OdometryRig(Rig):
         self.t = 0.0
 
     time = property(lambda self: self.t)
+    footprint = Footprint(0.3, 0.65, 0.32)
+    speed_limits = SpeedLimits(1.0, 0.8)
 
     def step(self, duration): self.t += duration
     def state(self): return RobotState(self.odom, 0.4, 0.0, 0.0, 0.0, self.t)
     def frame(self): return self.frames[0] if len(self.frames) == 1 else self.frames.pop(0)
-    def set_velocity(self, forward, yaw_rate): pass
+    def set_velocity(self, forward, yaw_rate, deadline=None): pass
     def stop(self): pass
     peak_foot_load = property(lambda self: 120.0)
     def arm_probe(self, target): self.aimed = target

@@ -11,7 +11,7 @@ from terraprobe.behaviours.base import Status
 from terraprobe.behaviours.recovery import BackUp, NoProgress, back_up_path
 from terraprobe.navigation import ProgressChecker, trail_back
 from terraprobe.plugins_api import PluginContext
-from terraprobe.rig import ArmPhase
+from terraprobe.rig import ArmPhase, Footprint, SpeedLimits
 from terraprobe.types import Pose2D, RobotState
 
 
@@ -61,7 +61,10 @@ class _Rig:
     def arm_status(self):
         return SimpleNamespace(phase=self.phase)
 
-    def set_velocity(self, forward: float, yaw_rate: float) -> None:
+    footprint = Footprint(0.3, 0.65, 0.32)
+    speed_limits = SpeedLimits(1.0, 0.8)
+
+    def set_velocity(self, forward: float, yaw_rate: float, deadline: float | None = None) -> None:
         self.command = (forward, yaw_rate)
 
     def stop(self) -> None:

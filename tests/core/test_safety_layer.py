@@ -14,16 +14,17 @@ from terraprobe.mapping import mapper_for
 from terraprobe.schema import Mission
 from terraprobe.services import AVOIDED, LETHAL, UNPROBED, UNSEEN, MissionServices
 from terraprobe.terrain.box import Box
-from terraprobe.rig import ArmPhase, ArmStatus
+from terraprobe.rig import ArmPhase, ArmStatus, Footprint
 from terraprobe.types import Pose2D, RobotState
 
 RES = 0.05
 
 
 class StandingRig:
-    """Only what the services ask of a rig outside a run: where the robot stands."""
+    """Only what the services ask of a rig outside a run: where the robot stands, its body."""
 
     time = 0.0
+    footprint = Footprint(0.3, 0.65, 0.32)
 
     def state(self) -> RobotState:
         return RobotState(Pose2D(1.9, 1.9, 0.0), 0.45, 0.0, 0.0, 0.0, 0.0)
@@ -39,7 +40,7 @@ def centre(i: int, j: int) -> np.ndarray:
     return np.array([(i + 0.5) * RES, (j + 0.5) * RES])
 
 
-def _seen_flat_services(**mission_keys) -> MissionServices:
+def _seen_flat_services(rig=None, **mission_keys) -> MissionServices:
     """Services over the 2 m x 2 m map, every cell observed and traversable, none stood on."""
     mission = Mission.model_validate({
         "terraprobe": 1, "name": "safety", "world": {"bounds": [0.0, 0.0, 2.0, 2.0]},
@@ -48,7 +49,7 @@ def _seen_flat_services(**mission_keys) -> MissionServices:
     mapper = mapper_for(mission)
     mapper.observed[...] = True
     mapper.map["traversability"][...] = 1.0
-    s = MissionServices(mission=mission, rig=StandingRig(), mapper=mapper, segmenter=None,
+    s = MissionServices(mission=mission, rig=rig or StandingRig(), mapper=mapper, segmenter=None,
                         path_planner=None, probe_planner=None, force_sensor=None)
     s.stood_on[...] = False
     s.invalidate()
@@ -58,6 +59,22 @@ def _seen_flat_services(**mission_keys) -> MissionServices:
 @pytest.fixture()
 def services() -> MissionServices:
     return _seen_flat_services()
+
+
+def test_the_footprint_is_the_rigs():
+    """The rig owns the footprint: a lethal cell 0.4 m ahead of the base centre, i.e. 8 cells
+    from cell 20 to cell 28 (centres 1.025 m and 1.425 m), is outside a 0.3 m disk and inside a
+    0.45 m one, and the costmap inflates by the rig's radius plus the planning margin."""
+    wide = StandingRig()
+    wide.footprint = Footprint(0.45, 0.9, 0.5)
+    for rig, radius, blocked in ((StandingRig(), 0.3, False), (wide, 0.45, True)):
+        s = _seen_flat_services(rig=rig)
+        assert s.footprint_radius == radius
+        s.mapper.map["traversability"][28, 20] = 0.1
+        s.invalidate()
+        assert (s.footprint_problem(centre(20, 20)) == "lethal ground") is blocked
+        # inflated by radius + 0.1 m, 0.4 or 0.55 m: cell 19 lies 9 cells (0.45 m) from it
+        assert bool(s.costmap().lethal[19, 20]) is blocked
 
 
 def test_observed_traversable_ground_is_safe(services):

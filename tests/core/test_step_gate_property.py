@@ -16,7 +16,7 @@ from terraprobe.behaviours.motion import FollowParams, PathDriver
 from terraprobe.mapping import mapper_for
 from terraprobe.schema import Mission
 from terraprobe.services import MissionServices
-from terraprobe.rig import ArmPhase, ArmStatus
+from terraprobe.rig import ArmPhase, ArmStatus, Footprint, SpeedLimits
 from terraprobe.types import Pose2D, RobotState
 
 RES, SIZE = 0.05, 3.0
@@ -34,7 +34,10 @@ class UnicycleRig:
     def state(self) -> RobotState:
         return RobotState(self.pose, 0.45, 0.0, 0.0, 0.0, self.time)
 
-    def set_velocity(self, forward: float, yaw_rate: float) -> None:
+    footprint = Footprint(0.3, 0.65, 0.32)
+    speed_limits = SpeedLimits(1.0, 0.8)
+
+    def set_velocity(self, forward: float, yaw_rate: float, deadline: float | None = None) -> None:
         self.command = (float(forward), float(yaw_rate))
 
     def stop(self) -> None:

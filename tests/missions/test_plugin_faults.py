@@ -175,7 +175,8 @@ def _record_commands(runner) -> list[tuple]:
     commands: list[tuple] = []
     rig = runner.rig
     set_velocity, stop = rig.set_velocity, rig.stop
-    rig.set_velocity = lambda forward, yaw_rate: (commands.append(("go", forward, yaw_rate)), set_velocity(forward, yaw_rate))[1]
+    rig.set_velocity = lambda forward, yaw_rate, deadline=None: (commands.append(("go", forward, yaw_rate)),
+                                                                 set_velocity(forward, yaw_rate, deadline))[1]
     rig.stop = lambda: (commands.append(("stop",)), stop())[1]
     return commands
 

@@ -18,7 +18,7 @@ from terraprobe.plugins.sensors import (
     validity_flags,
 )
 from terraprobe.plugins_api import PluginContext
-from terraprobe.rig import Rig
+from terraprobe.rig import Footprint, Rig, SpeedLimits
 from terraprobe.types import ForceSample
 
 
@@ -82,7 +82,9 @@ class FakeRig(Rig):
     def step(self, duration): ...
     def state(self): ...
     def frame(self): ...
-    def set_velocity(self, forward, yaw_rate): ...
+    def set_velocity(self, forward, yaw_rate, deadline=None): ...
+    footprint = Footprint(0.3, 0.65, 0.32)
+    speed_limits = SpeedLimits(1.0, 0.8)
     def stop(self): ...
     @property
     def peak_foot_load(self):

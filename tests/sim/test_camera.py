@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -161,7 +163,7 @@ def test_links_outside_the_view_are_left_out_and_the_picture_is_the_same():
                 np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
             arm_seen |= bool(np.any(np.asarray(full[4]) == rig._rid))  # the robot shows
 
-        rig.set_velocity(0.4, 0.0)
+        rig.set_velocity(0.4, 0.0, deadline=math.inf)
         for _ in range(5):
             rig.step(0.2)
             compare()

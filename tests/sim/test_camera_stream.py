@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -23,7 +25,7 @@ def test_frames_are_captured_on_the_camera_clock_and_delivered_after_the_latency
     rig = make_rig(mission(), camera_hz=5.0, camera_latency=0.1)
     try:
         assert rig.frame().stamp == 0.0  # the first frame is the capture at t = 0
-        rig.set_velocity(0.4, 0.0)
+        rig.set_velocity(0.4, 0.0, deadline=math.inf)
         poses = {}
         for k in range(1, 8):
             rig.step(0.2)
@@ -42,7 +44,7 @@ def test_a_latency_of_many_frames_is_kept():
     # 20 Hz and 0.5 s: ten captures are younger than the latency at any time
     rig = make_rig(mission(), camera_hz=20.0, camera_latency=0.5)
     try:
-        rig.set_velocity(0.4, 0.0)
+        rig.set_velocity(0.4, 0.0, deadline=math.inf)
         for t in (0.2, 0.6, 1.0, 1.3):
             rig.step(t - rig.time)
             assert rig.frame().stamp == pytest.approx(max(0.0, t - 0.5), abs=1e-9)
@@ -53,7 +55,7 @@ def test_a_latency_of_many_frames_is_kept():
 def test_latency_zero_renders_the_present():
     rig = make_rig(mission(), camera_latency=0.0)
     try:
-        rig.set_velocity(0.4, 0.0)
+        rig.set_velocity(0.4, 0.0, deadline=math.inf)
         rig.step(0.6)
         f = rig.frame()
         assert f.stamp == pytest.approx(0.6)
@@ -68,7 +70,7 @@ def _probe_run(**params):
     rig = make_rig(m, depth_noise=False, **params)
     frames = []
     try:
-        rig.set_velocity(0.4, 0.0)
+        rig.set_velocity(0.4, 0.0, deadline=math.inf)
         for _ in range(5):
             rig.step(0.2)
             frames.append(rig.frame())
@@ -114,7 +116,7 @@ def test_depth_noise_is_keyed_by_capture_not_by_process():
     def run(processes, noise=True):
         rig = make_rig(mission(), seed=3, camera_processes=processes, depth_noise=noise)
         try:
-            rig.set_velocity(0.4, 0.0)
+            rig.set_velocity(0.4, 0.0, deadline=math.inf)
             out = []
             for _ in range(4):
                 rig.step(0.2)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from tests.sim.helpers import make_rig, mission, probe, trajectory_hash
@@ -15,7 +17,7 @@ def _run(seed):
     rig = make_rig(m, seed=seed, force_noise_std=1.5)
     poses = []
     f, _ = probe(rig, (0.6, 0.1))
-    rig.set_velocity(0.4, 0.1)
+    rig.set_velocity(0.4, 0.1, deadline=math.inf)
     for _ in range(30):
         rig.step(0.1)
         s = rig.state()

@@ -23,7 +23,7 @@ CASES = {
 def test_walks_three_metres_without_falling(name):
     rig = make_rig(CASES[name])
     x0 = rig.state().pose.x
-    rig.set_velocity(0.4, 0.0)
+    rig.set_velocity(0.4, 0.0, deadline=math.inf)
     while rig.state().pose.x - x0 < 3.0 and rig.time < 12.0:
         rig.step(0.1)
         assert rig.fall() is None, rig.fall()
@@ -43,7 +43,7 @@ def test_falls_soon_after_stepping_on(ground):
 
     m = mission(patches=[{"name": "trap", "area": {"box": [1.0, -1.0, 3.0, 1.0]}, "ground": ground, "cover": "plants"}])
     rig = make_rig(m)
-    rig.set_velocity(0.4, 0.0)
+    rig.set_velocity(0.4, 0.0, deadline=math.inf)
     first = None
     while rig.time < 10.0 and rig.fall() is None:
         rig.step(0.05)
@@ -59,7 +59,7 @@ def test_falls_soon_after_stepping_on(ground):
 
 def test_stop_stands_still_on_the_legs():
     rig = make_rig(mission())
-    rig.set_velocity(0.4, 0.2)
+    rig.set_velocity(0.4, 0.2, deadline=math.inf)
     rig.step(1.5)
     rig.stop()
     rig.step(1.0)
@@ -73,7 +73,7 @@ def test_stop_stands_still_on_the_legs():
 
 def test_turns_with_yaw_rate():
     rig = make_rig(mission())
-    rig.set_velocity(0.0, 0.5)
+    rig.set_velocity(0.0, 0.5, deadline=math.inf)
     rig.step(2.0)
     assert 0.8 < rig.state().pose.yaw < 1.2
     rig.close()
@@ -86,3 +86,51 @@ def test_clock_and_caveat():
     assert abs(rig.time - 0.21) < 1 / 240
     assert any("peak foot load" in c for c in rig.caveats)  # 100 N < ~123 N (paper's caveat)
     rig.close()
+
+
+def test_a_command_holds_until_its_deadline_then_the_base_stops():
+    """The cmd_vel watchdog: one 0.4 m/s command with the default deadline (0.5 s) carries the
+    robot at most 0.4 * 0.5 = 0.2 m, and it stands by 2 s; the same command renewed every 0.2 s
+    keeps it walking (2 s at 0.4 m/s, less the ~0.5 s ramp up: over 0.6 m)."""
+    from terraprobe.rig import COMMAND_TIMEOUT_S
+
+    assert COMMAND_TIMEOUT_S == 0.5
+    once, renewed = make_rig(mission()), make_rig(mission())
+    x0 = once.state().pose.x
+    once.set_velocity(0.4, 0.0)
+    once.step(2.0)
+    for _ in range(10):
+        renewed.set_velocity(0.4, 0.0)
+        renewed.step(0.2)
+    assert once.state().pose.x - x0 < 0.2
+    assert once.state().speed < 0.05
+    assert renewed.state().pose.x - x0 > 0.6
+    assert renewed.state().speed > 0.3
+    once.close()
+    renewed.close()
+
+
+def test_commands_are_clipped_to_the_rigs_speed_limits():
+    rig = make_rig(mission(bounds=(-1.0, -2.5, 12.0, 2.5)))
+    limits = rig.speed_limits
+    assert (limits.forward, limits.yaw_rate) == (1.0, 0.8)
+    rig.set_velocity(5.0, 0.0, deadline=math.inf)
+    speeds = []
+    while rig.time < 6.0:
+        rig.step(0.2)
+        assert rig.fall() is None, rig.fall()
+        speeds.append(rig.state().speed)
+    assert sum(speeds[-10:]) / 10 == pytest.approx(limits.forward, rel=0.05)
+    rig.close()
+
+
+def test_the_aliengo_states_its_footprint():
+    """The feet stand under the hips (0.2399 m along x, 0.051 m aside) and the thigh offsets
+    (0.083 m further out): at most hypot(0.2399, 0.134) = 0.275 m from the base centre, inside
+    the 0.3 m disk; the box is the 0.647 m trunk by the feet's outer edges, 2 (0.134 + 0.0265)."""
+    from terraprobe.sim.rig import FOOTPRINT
+
+    assert FOOTPRINT.radius == 0.3
+    assert math.hypot(0.2399, 0.051 + 0.083) < FOOTPRINT.radius
+    assert FOOTPRINT.length == pytest.approx(0.647)
+    assert FOOTPRINT.width == pytest.approx(2 * (0.134 + 0.0265))
