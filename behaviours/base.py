@@ -8,7 +8,8 @@ import py_trees
 from pydantic import BaseModel, ConfigDict
 
 from terraprobe.plugins_api import PluginContext, as_params
-from terraprobe.services import MissionServices, PluginCallError
+from terraprobe.calls import PluginCallError
+from terraprobe.services import MissionServices
 
 Status = py_trees.common.Status
 READ = py_trees.common.Access.READ
@@ -35,10 +36,10 @@ class InputsMemo:
 
     def holds(self, services: MissionServices, state: Any, obj: Any, *extra: Any) -> bool:
         """Whether the remembered answer was computed from exactly these inputs."""
-        return self._key == (services.version, id(obj), state, *extra) and self._obj is obj
+        return self._key == (services.maps.version, id(obj), state, *extra) and self._obj is obj
 
     def remember(self, services: MissionServices, state: Any, obj: Any, value: Any, *extra: Any) -> None:
-        self._key, self._obj, self.value = (services.version, id(obj), state, *extra), obj, value
+        self._key, self._obj, self.value = (services.maps.version, id(obj), state, *extra), obj, value
 
     def forget(self) -> None:
         self._key, self._obj, self.value = None, None, None

@@ -65,7 +65,7 @@ class PeriodicProbePoint(MissionBehaviour):
         self.bb.target = ProbeTarget(point=point, stand=(float(xy[0]), float(xy[1])), distance=0.0)
         rid = int(services.mapper.regions.at(np.asarray(point)))
         self.bb.region = rid or None
-        services.event(f"periodic probe at {point[0]:.2f}, {point[1]:.2f}" + (f" (region {rid})" if rid else ""))
+        services.log.event(f"periodic probe at {point[0]:.2f}, {point[1]:.2f}" + (f" (region {rid})" if rid else ""))
         self.feedback_message = f"probe ({point[0]:.2f}, {point[1]:.2f})"
         return Status.SUCCESS
 
@@ -87,7 +87,7 @@ class RevealTruth(MissionBehaviour):
         regions = services.mapper.regions
         for rid in regions.ids():
             known = regions.region(rid).collapsibility
-            if known is not None and (rid not in self._seen or rid in services.avoid_regions):
+            if known is not None and (rid not in self._seen or rid in services.maps.avoid_regions):
                 continue
             size = regions.info(rid).size
             if known is not None and size < (1 + REGROW_FRACTION) * self._seen[rid]:
@@ -99,11 +99,11 @@ class RevealTruth(MissionBehaviour):
                 return self.fail("no ground truth on this rig")
             self._seen[rid] = len(cells)
             if known is None:
-                services.apply_probe(rid, worst)
-                services.event(f"oracle: region {rid} has C {worst:.1f}")
+                services.maps.apply_probe(rid, worst)
+                services.log.event(f"oracle: region {rid} has C {worst:.1f}")
             elif worst >= GIVES_WAY > known:
-                services.avoid_region(rid, "its true ground gives way")
-                services.event(f"oracle: region {rid} grew onto ground that gives way: avoided")
+                services.maps.avoid_region(rid, "its true ground gives way")
+                services.log.event(f"oracle: region {rid} grew onto ground that gives way: avoided")
         return Status.SUCCESS
 
     def _worst(self, cells: np.ndarray) -> float | None:

@@ -31,7 +31,7 @@ class FootprintSafe(MissionBehaviour):
     """The ground under the robot's footprint is observed, not lethal and not unprobed."""
 
     def update(self) -> Status:
-        problem = self.services.footprint_problem(self.services.rig.state().pose.xy)
+        problem = self.services.safety.footprint_problem(self.services.rig.state().pose.xy)
         return Status.SUCCESS if problem is None else self.fail(problem)
 
 

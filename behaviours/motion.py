@@ -10,7 +10,8 @@ from pydantic import BaseModel, ConfigDict, Field
 from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
 from terraprobe.errors import NoPathError
 from terraprobe.navigation import points_ahead, pursuit_command, turn_rate, wrap_angle
-from terraprobe.services import Hazard, HazardKind, PluginCallError, SafetyPolicy
+from terraprobe.calls import PluginCallError
+from terraprobe.safety import Hazard, HazardKind, SafetyPolicy
 
 
 def step_poses(pose, forward: float, yaw_rate: float, dt: float) -> np.ndarray:
@@ -76,12 +77,12 @@ class PathDriver:
             # (half and whole), tested first; a robot beside its path steps off the checked line
             step = step_poses(state.pose, forward, yaw_rate, 1.0 / services.mission.limits.rate)
             ahead = np.vstack([scattered(step), ahead])
-            found = services.path_problem(ahead)
+            found = services.safety.path_problem(ahead)
             if found is not None:
                 k, problem = found
                 point = ahead[k]
                 if problem.kind is HazardKind.UNSEEN:
-                    services.note_unseen(point)
+                    services.safety.note_unseen(point)
                 # rotating on the spot keeps the feet where they are: look before stepping
                 return ((0.0, yaw_rate), Status.FAILURE, f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})",
                         problem)
@@ -163,7 +164,7 @@ class Approach(MissionBehaviour):
         if self._path is None or len(self._path) < 2:
             label = f"path planner {services.mission.plugins.path_planner.use!r}"
             try:
-                plan = services.call(label, services.path_planner.plan, services.costmap(), tuple(xy), tuple(target.stand))
+                plan = services.calls.call(label, services.path_planner.plan, services.maps.costmap(), tuple(xy), tuple(target.stand))
             except NoPathError as exc:
                 return self.fail(f"stand point unreachable: {exc}")
             except PluginCallError as exc:

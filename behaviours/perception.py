@@ -7,7 +7,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
 from terraprobe.navigation import disk_offsets, points_ahead
-from terraprobe.services import UNPROBED, PluginCallError
+from terraprobe.calls import PluginCallError
+from terraprobe.safety import UNPROBED
 from terraprobe.types import Segmentation
 
 
@@ -42,17 +43,17 @@ class Perceive(MissionBehaviour):
     def update(self) -> Status:
         services = self.services
         try:
-            frame = services.call("rig.frame", services.rig.frame)
+            frame = services.calls.call("rig.frame", services.rig.frame)
             if frame.stamp == self._last_stamp:
                 self.feedback_message = f"no new frame since {frame.stamp:.2f} s"
                 return Status.SUCCESS
             problem = self._unusable(frame)
             if problem is not None:  # not integrated: the frame age grows, the runner stops the base
                 self._last_stamp = frame.stamp
-                services.perception_problem = problem
+                services.maps.perception_problem = problem
                 self.feedback_message = problem
                 return Status.SUCCESS
-            seg = services.call(f"segmenter {services.mission.plugins.segmenter.use!r}", services.segmenter.segment, frame)
+            seg = services.calls.call(f"segmenter {services.mission.plugins.segmenter.use!r}", services.segmenter.segment, frame)
             label = f"segmenter {services.mission.plugins.segmenter.use!r}"
             if not isinstance(seg, Segmentation) or np.shape(seg.labels) != frame.depth.shape:
                 raise PluginCallError(f"{label} returned {type(seg).__name__} (expected a Segmentation of shape {frame.depth.shape})")
@@ -64,13 +65,13 @@ class Perceive(MissionBehaviour):
                 raise PluginCallError(f"{label} returned class index {top}, out of range for its {len(seg.classes)} classes")
         except PluginCallError as exc:
             return self.plugin_failed(exc)
-        services.timed(services.mapper.integrate, frame, seg)
+        services.calls.timed(services.mapper.integrate, frame, seg)
         self._last_stamp = frame.stamp
         self._last_depth = frame.depth
-        services.last_frame_stamp = float(frame.stamp)
-        services.perception_problem = None
-        services.mark_stood_on()
-        services.invalidate()
+        services.maps.last_frame_stamp = float(frame.stamp)
+        services.maps.perception_problem = None
+        services.safety.mark_stood_on()
+        services.maps.invalidate()
         self.bb.frame = frame
         self.bb.segmentation = seg
         if services.recorder is not None:
@@ -121,7 +122,7 @@ class DetectQuestionable(MissionBehaviour):
         if len(ahead) == 0:
             return None
         offsets = disk_offsets(self.params.margin + services.footprint_radius, geom.resolution)
-        unprobed = services.safety_layer() & UNPROBED  # questionable, unknown C, not avoided
+        unprobed = services.safety.safety_layer() & UNPROBED  # questionable, unknown C, not avoided
         centres = geom.world_to_cell(ahead)
         # most ticks nothing unprobed lies near the path: one test over its bounding box
         n = int(np.abs(offsets).max())

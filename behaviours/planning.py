@@ -9,7 +9,7 @@ from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
 from terraprobe.errors import NoPathError, NoProbePointError, StartBlockedError
 from terraprobe.navigation import nearest_index
 from terraprobe.plugins_api import ProbeTarget
-from terraprobe.services import PluginCallError, finite_or_raise
+from terraprobe.calls import PluginCallError, finite_or_raise
 from terraprobe.types import Path
 
 
@@ -55,7 +55,7 @@ class PlanPathParams(BaseModel):
     hysteresis: float = Field(0.1, ge=0, lt=1)
     #: s of mission time between two plans while the current path stays valid (Nav2 replans at
     #: 1 Hz); a path that turns lethal or dearer, the robot leaving it, or a probe result, an
-    #: avoided region or ground found blind (``services.revision``) replan at once; 0 replans
+    #: avoided region or ground found blind (``services.maps.revision``) replan at once; 0 replans
     #: every tick
     replan_period: float = Field(1.0, ge=0, le=60)
 
@@ -97,7 +97,7 @@ class PlanPath(MissionBehaviour):
         if path is self._planned and self._checked.holds(services, state, path):
             return Status.SUCCESS  # nothing the check reads has changed
         start = tuple(state.pose.xy)
-        costmap = services.costmap()
+        costmap = services.maps.costmap()
         why = self._replan_reason(costmap, start)
         if why is None:
             self._checked.remember(services, state, path, True)
@@ -108,34 +108,34 @@ class PlanPath(MissionBehaviour):
         label = f"path planner {services.mission.plugins.path_planner.use!r}"
         try:
             try:
-                path = services.call(label, services.path_planner.plan, costmap, start, goal)
+                path = services.calls.call(label, services.path_planner.plan, costmap, start, goal)
             except StartBlockedError:
                 # the robot stands on a lethal cell (an inflated margin, a region that just turned
                 # lethal): leave by the nearest free cell, as Nav2 clears the robot's footprint
                 escape = nearest_free(costmap, start, services.footprint_radius + ESCAPE_SEARCH_M)
                 if escape is None:
                     raise
-                path = services.call(label, services.path_planner.plan, costmap, escape, goal)
+                path = services.calls.call(label, services.path_planner.plan, costmap, escape, goal)
                 path = Path(np.vstack([np.asarray(start)[None], path.points]), path.cost, dict(path.meta, escape=escape))
         except NoPathError as exc:
-            services.no_path_reason = str(exc) or type(exc).__name__
+            services.log.no_path_reason = str(exc) or type(exc).__name__
             self.bb.path = None
             self._planned = None
             services.rig.stop()
-            return self.fail(f"no path: {services.no_path_reason}")
+            return self.fail(f"no path: {services.log.no_path_reason}")
         except PluginCallError as exc:
             return self.plugin_failed(exc)
         if not isinstance(path, Path) or len(path.points) == 0:
             return self.plugin_failed(PluginCallError(f"{label} returned {type(path).__name__}, expected a non-empty Path"))
         if not np.all(np.isfinite(path.points)):
             return self.plugin_failed(PluginCallError(f"{label} returned a path with non-finite points"))
-        services.no_path_reason = None
+        services.log.no_path_reason = None
         path = self._keep_previous(path, costmap, start)
         self.bb.path = path
         self._planned = path
         self._planned_cum = costmap.cumulative_cost(path.points)
         self._planned_at = services.now()
-        self._revision = services.revision
+        self._revision = services.maps.revision
         if services.recorder is not None:
             services.recorder.log_path(path.points)
         self.feedback_message = f"{path.length:.1f} m ({why})"
@@ -147,7 +147,7 @@ class PlanPath(MissionBehaviour):
         old = self.get("path")
         if old is None or old is not self._planned or self._planned_cum is None or len(old.points) < 2:
             return "no path"
-        if services.revision != self._revision:
+        if services.maps.revision != self._revision:
             return "map revised"
         if services.now() - self._planned_at >= self.params.replan_period:
             return "periodic"
@@ -210,7 +210,7 @@ class SelectProbePoint(MissionBehaviour):
         reach = tuple(services.mission.probing.reach)
         label = f"probe planner {services.mission.plugins.probe_planner.use!r}"
         try:
-            target = services.call(label, services.probe_planner.plan, cells, tuple(services.rig.state().pose.xy), reach, services.costmap())
+            target = services.calls.call(label, services.probe_planner.plan, cells, tuple(services.rig.state().pose.xy), reach, services.maps.costmap())
         except NoProbePointError as exc:
             return self.fail(f"region {rid}: no probe point ({exc})")
         except PluginCallError as exc:
@@ -223,6 +223,6 @@ class SelectProbePoint(MissionBehaviour):
         except PluginCallError as exc:
             return self.plugin_failed(exc)
         self.bb.target = target
-        services.event(f"probe target for region {rid}: point {target.point[0]:.2f}, {target.point[1]:.2f}")
+        services.log.event(f"probe target for region {rid}: point {target.point[0]:.2f}, {target.point[1]:.2f}")
         self.feedback_message = f"point ({target.point[0]:.2f}, {target.point[1]:.2f})"
         return Status.SUCCESS

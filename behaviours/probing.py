@@ -11,7 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from terraprobe.behaviours.base import MissionBehaviour, Status
 from terraprobe.probe_check import check_press
 from terraprobe.rig import ArmPhase
-from terraprobe.services import PluginCallError
+from terraprobe.calls import PluginCallError
 from terraprobe.terrain import collapsibility
 from terraprobe.types import ForceSample
 
@@ -56,13 +56,13 @@ class Probe(MissionBehaviour):
             return
         label = f"force sensor {services.mission.plugins.force_sensor.use!r}"
         try:
-            services.call(label, services.force_sensor.start, services.now())
+            services.calls.call(label, services.force_sensor.start, services.now())
         except PluginCallError as exc:
             self.plugin_failed(exc)
             return
         services.rig.stop()
         services.rig.arm_probe(tuple(target.point))
-        services.event(f"pressing at ({target.point[0]:.2f}, {target.point[1]:.2f})")
+        services.log.event(f"pressing at ({target.point[0]:.2f}, {target.point[1]:.2f})")
         self._started = True
 
     def update(self) -> Status:
@@ -71,7 +71,7 @@ class Probe(MissionBehaviour):
             return self.fail(self.feedback_message or "no probe target")
         label = f"force sensor {services.mission.plugins.force_sensor.use!r}"
         try:
-            new = services.call(label, services.force_sensor.poll, services.now())
+            new = services.calls.call(label, services.force_sensor.poll, services.now())
             if not isinstance(new, (list, tuple)) or not all(isinstance(s, ForceSample) for s in new):
                 raise PluginCallError(f"{label} poll returned {type(new).__name__} (expected a list of ForceSample)")
         except PluginCallError as exc:
@@ -106,7 +106,7 @@ class Probe(MissionBehaviour):
             try:
                 self.services.force_sensor.stop()
             except Exception as exc:  # stopping must never mask the way the probe ended
-                self.services.event(f"force sensor stop failed: {type(exc).__name__}: {exc}")
+                self.services.log.event(f"force sensor stop failed: {type(exc).__name__}: {exc}")
             self._started = False
 
 
@@ -147,15 +147,15 @@ class EstimateCollapsibility(MissionBehaviour):
         if not verdict.valid:
             record["reason"] = verdict.reason
             record["check"] = verdict.check
-            services.probes.append(record)
+            services.log.probes.append(record)
             self.bb.probe = record
-            services.event(f"probe of region {rid} not believed: {verdict.reason}")
+            services.log.event(f"probe of region {rid} not believed: {verdict.reason}")
             return self.fail(f"region {rid}: {verdict.reason}")
         c = collapsibility(max(force, 0.0), probing.f_hard)
         record["collapsibility"] = round(float(c), 3)
-        services.probes.append(record)
+        services.log.probes.append(record)
         self.bb.probe = record
-        services.event(f"probed region {rid}: F_ext {force:.1f} N -> C {c:.2f}")
+        services.log.event(f"probed region {rid}: F_ext {force:.1f} N -> C {c:.2f}")
         if services.recorder is not None:
             services.recorder.log_probe(tuple(target.point), force, float(c))
         self.feedback_message = f"C = {c:.2f}"
@@ -174,7 +174,7 @@ class UpdateMap(MissionBehaviour):
         if probe is None or probe.get("collapsibility") is None or rid is None:
             return self.fail("no valid probe to apply")
         at = probe.get("at")
-        self.services.apply_probe(rid, probe["collapsibility"], None if at is None else (float(at[0]), float(at[1])))
+        self.services.maps.apply_probe(rid, probe["collapsibility"], None if at is None else (float(at[0]), float(at[1])))
         return Status.SUCCESS
 
 
@@ -223,8 +223,8 @@ class AvoidRegion(MissionBehaviour):
             why = f"could not be probed ({probe.get('reason')})"
         target = self.get("target")
         near = tuple(target.point) if target is not None else self._nearest_unprobed(rid)
-        self.services.avoid_region(rid, why, near)
-        self.services.event(f"region {rid} {why}: avoided")
+        self.services.maps.avoid_region(rid, why, near)
+        self.services.log.event(f"region {rid} {why}: avoided")
         return Status.SUCCESS
 
     def _nearest_unprobed(self, rid: int) -> tuple[float, float]:
@@ -235,7 +235,7 @@ class AvoidRegion(MissionBehaviour):
         xy = services.rig.state().pose.xy
         ij = mapper.unprobed_cells(rid)
         if len(ij):
-            ij = ij[~services.avoided_mask()[ij[:, 0], ij[:, 1]]]
+            ij = ij[~services.maps.avoided_mask()[ij[:, 0], ij[:, 1]]]
         if len(ij) == 0:
             return float(xy[0]), float(xy[1])
         cells = mapper.map.geometry.cell_to_world(ij)

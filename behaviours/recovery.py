@@ -31,7 +31,7 @@ class NoProgress(MissionBehaviour):
     Time with the arm out of its stowed pose or with no fresh frame in the maps does not count,
     and a new press restarts the clock: probing and waiting for the camera are the plan, not a
     stall. Stalls within 2 ``radius`` m of the last one count toward ``recoveries``; one more
-    than that ends the mission ``stuck`` (``services.stuck_reason``), naming the last event.
+    than that ends the mission ``stuck`` (``services.log.stuck_reason``), naming the last event.
     """
 
     Params = NoProgressParams
@@ -48,10 +48,10 @@ class NoProgress(MissionBehaviour):
         params = self.params
         xy = services.rig.state().pose.xy
         now = services.now()
-        if len(services.probes) != self._probes:
-            self._probes = len(services.probes)
+        if len(services.log.probes) != self._probes:
+            self._probes = len(services.log.probes)
             self._checker.reset()
-        last = services.last_frame_stamp
+        last = services.maps.last_frame_stamp
         blind = last is None or now - last > services.mission.limits.max_frame_age
         busy = blind or services.rig.arm_status().phase != ArmPhase.STOWED
         if self._checker.check(xy, now, busy):
@@ -62,10 +62,10 @@ class NoProgress(MissionBehaviour):
         self._count += 1
         stalled = f"moved less than {params.radius:g} m in {params.allowance:g} s at ({xy[0]:.2f}, {xy[1]:.2f})"
         if self._count > params.recoveries:
-            last_event = services.events[-1][1] if services.events else "none"
-            services.stuck_reason = f"{stalled} after {params.recoveries} recoveries (last event: {last_event})"
-            return self.fail(services.stuck_reason)
-        services.event(f"no progress: {stalled}; recovery {self._count} of {params.recoveries}")
+            last_event = services.log.events[-1][1] if services.log.events else "none"
+            services.log.stuck_reason = f"{stalled} after {params.recoveries} recoveries (last event: {last_event})"
+            return self.fail(services.log.stuck_reason)
+        services.log.event(f"no progress: {stalled}; recovery {self._count} of {params.recoveries}")
         self.feedback_message = f"stalled: recovery {self._count} of {params.recoveries}"
         return Status.SUCCESS
 
@@ -110,9 +110,9 @@ def back_up_path(trail: np.ndarray, unseen: np.ndarray | None, distance: float, 
 
 
 class BackUp(MissionBehaviour):
-    """Walk backwards along the robot's own trail (``services.trail``), rear first: at least
+    """Walk backwards along the robot's own trail (``services.safety.trail``), rear first: at least
     ``distance`` m, and on until the ground last found unseen before the feet
-    (``services.unseen_at``) is ``view_distance`` m away; then turn to face that ground so the
+    (``services.safety.unseen_at``) is ``view_distance`` m away; then turn to face that ground so the
     camera sees it (RUNNING, then SUCCESS).
 
     The trail is ground the legs carried the robot over, the one ground known to bear it; so
@@ -127,17 +127,17 @@ class BackUp(MissionBehaviour):
     def initialise(self) -> None:
         services = self.services
         params = self.params
-        unseen = services.unseen_at
+        unseen = services.safety.unseen_at
         self._look = None if unseen is None else np.asarray(unseen, dtype=float)
-        self._path = back_up_path(np.asarray(services.trail, dtype=float), self._look, params.distance,
-                                  params.view_distance, params.max_distance, services.lethal_under)
+        self._path = back_up_path(np.asarray(services.safety.trail, dtype=float), self._look, params.distance,
+                                  params.view_distance, params.max_distance, services.safety.lethal_under)
         length = float(np.linalg.norm(np.diff(self._path, axis=0), axis=1).sum()) if len(self._path) > 1 else 0.0
         self._since = services.now()
         self._budget = 3.0 * length / params.speed + 5.0
         self._backed = False
         # standing on ground the map now holds lethal: the way out crosses such ground
-        here = services.trail[-1:] if len(services.trail) else []
-        self._backing_out = bool(len(here) and services.lethal_under(np.asarray(here, dtype=float))[0])
+        here = services.safety.trail[-1:] if len(services.safety.trail) else []
+        self._backing_out = bool(len(here) and services.safety.lethal_under(np.asarray(here, dtype=float))[0])
 
     def update(self) -> Status:
         services = self.services
@@ -162,7 +162,7 @@ class BackUp(MissionBehaviour):
             # touch ground the map holds lethal (unseen cells at the trail's rim are not refused:
             # the feet stand well inside the footprint disk that marked the trail)
             step = step_poses(pose, -forward, yaw_rate, 1.0 / services.mission.limits.rate)
-            if services.lethal_under(scattered(step)).any():
+            if services.safety.lethal_under(scattered(step)).any():
                 services.rig.stop()
                 return self.fail(f"backing up stopped: lethal ground behind ({remaining:.2f} m left)")
         services.rig.set_velocity(-forward, yaw_rate)

@@ -4,7 +4,7 @@
 perception: along the paper mission's first ``ticks`` ticks, after each live tick the tree is
 ticked twice more at the same state (the rig not stepped) with ``perceive`` standing in as
 SUCCESS (no new frame); wall time minus the time inside plugin calls and map updates
-(``services.work_time_s``: planning, sensing, costmap and safety-layer updates), median of those
+(``services.calls.work_time_s``: planning, sensing, costmap and safety-layer updates), median of those
 ticks. ``tick_overhead_live_ms``: the same subtraction on the live ticks themselves, where
 rendering, mapping and physics run between and inside them and leave the CPU caches cold (a
 trivial ten-node py_trees tree costs ~0.05 ms warm and ~0.25 ms right after such work).
@@ -38,10 +38,10 @@ def _runner(mission: str, out_dir: str | None, record: bool, overrides: tuple[st
 
 def _own_time(runner) -> float:
     """Seconds of one ``tree.tick()`` outside plugin calls and map updates."""
-    before = runner.services.work_time_s
+    before = runner.services.calls.work_time_s
     started = time.perf_counter()
     runner.tree.tick()
-    return time.perf_counter() - started - (runner.services.work_time_s - before)
+    return time.perf_counter() - started - (runner.services.calls.work_time_s - before)
 
 
 def tick_overheads_ms(ticks: int = 60, repeats: int = 2) -> tuple[float, float]:

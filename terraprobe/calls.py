@@ -1,23 +1,35 @@
 """Calls with a time budget, and naming the code a failure or a hang came from.
 
-Plugin calls (:meth:`terraprobe.services.MissionServices.call`) and whole ticks of the tree
-(:class:`terraprobe.runner.MissionRunner`) each run on a :class:`CallThread`, so that code which
-never returns is abandoned after its budget instead of blocking the host. :func:`culprit` reads
-a traceback or a hung thread's stack and names the innermost behaviour or rig in it.
+Plugin calls (:class:`PluginCaller`, the one sandbox every plugin and rig call of a mission goes
+through) and whole ticks of the tree (:class:`terraprobe.runner.MissionRunner`) each run on a
+:class:`CallThread`, so that code which never returns is abandoned after its budget instead of
+blocking the host. :func:`culprit` reads a traceback or a hung thread's stack and names the
+innermost behaviour or rig in it.
 """
 
 from __future__ import annotations
 
+import math
 import queue
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterator
 from types import FrameType, TracebackType
 from typing import Any
 
 import py_trees
 
+from terraprobe.errors import PlanningError
 from terraprobe.rig import Rig
+
+#: A plugin call that takes longer than this is considered hung (s, wall clock: a hang is a
+#: property of the computer, not of the mission).
+PLUGIN_CALL_TIMEOUT_S = 30.0
+
+
+class PluginCallError(Exception):
+    """A plugin call raised, hung or returned an unusable value; the message names it."""
 
 
 class CallThread:
@@ -95,3 +107,45 @@ def culprit(frames: TracebackType | FrameType | None, rig_name: str) -> str | No
                 owner, (py_trees.composites.Composite, py_trees.decorators.Decorator)):
             found = f"behaviour {owner.name!r} ({frame.f_code.co_name})"
     return found
+
+
+class PluginCaller:
+    """The one sandbox for a mission's plugin and rig calls: each runs on a worker thread with a
+    wall-clock budget of ``timeout_s`` (s), and one that raises, hangs or returns NaN becomes a
+    :class:`PluginCallError` naming it. Typed planning errors (NoPathError, NoProbePointError)
+    pass through: they are outcomes, which the behaviours turn into FAILURE."""
+
+    def __init__(self, timeout_s: float = PLUGIN_CALL_TIMEOUT_S) -> None:
+        self.timeout_s = timeout_s
+        #: Wall time (s) spent in plugin calls and timed core work (map updates), for benchmarks.
+        self.work_time_s = 0.0
+        self._worker = CallThread("terraprobe-plugin-call")
+
+    def call(self, label: str, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(*args)`` in the sandbox; PluginCallError naming ``label`` if it raises or hangs."""
+        started = time.perf_counter()
+        try:
+            return self._worker.run(fn, args, self.timeout_s)
+        except PlanningError:
+            raise
+        except TimeoutError as exc:
+            raise PluginCallError(f"{label} hung: {exc}") from None
+        except Exception as exc:
+            raise PluginCallError(f"{label} raised {type(exc).__name__}: {exc}") from exc
+        finally:
+            self.work_time_s += time.perf_counter() - started
+
+    def timed(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """Core work (map updates) run here, its wall time counted in :attr:`work_time_s`."""
+        started = time.perf_counter()
+        try:
+            return fn(*args)
+        finally:
+            self.work_time_s += time.perf_counter() - started
+
+
+def finite_or_raise(label: str, value: float) -> float:
+    """``value`` if finite, else a PluginCallError naming ``label``."""
+    if not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise PluginCallError(f"{label} returned a non-finite value: {value!r}")
+    return float(value)

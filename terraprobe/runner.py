@@ -32,7 +32,9 @@ from terraprobe.plugins_api import PluginContext
 from terraprobe.report import Outcome, Report, write_report
 from terraprobe.rig import ArmPhase
 from terraprobe.errors import PluginError
-from terraprobe.services import PLUGIN_CALL_TIMEOUT_S, MissionServices, SafetyPolicy
+from terraprobe.calls import PLUGIN_CALL_TIMEOUT_S
+from terraprobe.safety import SafetyPolicy
+from terraprobe.services import MissionServices
 from terraprobe.trees import build_tree
 
 #: Consecutive ticks without a path, robot standing, before the mission ends ``no_path``.
@@ -178,7 +180,7 @@ class MissionRunner:
         )
         context.services = self.services
         root = build_tree(mission.tree, self.registry, context)
-        self.services.policy = tree_safety_policy(root)
+        self.services.safety.policy = tree_safety_policy(root)
         for node in root.iterate():
             if not isinstance(node, (py_trees.composites.Composite, py_trees.decorators.Decorator)):
                 node.update = _checked_update(node)
@@ -195,7 +197,7 @@ class MissionRunner:
             )
         state = self.rig.state()
         self.trajectory.append((float(state.pose.x), float(state.pose.y)))
-        self.services.trail.append(self.trajectory[-1])
+        self.services.safety.trail.append(self.trajectory[-1])
         if self.recorder is not None:
             self.recorder.set_time(self.rig.time, self.ticks)
             self._log_robot()
@@ -268,7 +270,7 @@ class MissionRunner:
             running=tip.name if tip is not None else "",
             status=root.status.value,
             goal_distance=self._goal_distance(),
-            probes=len(self.services.probes),
+            probes=len(self.services.log.probes),
         )
         if self.recorder is not None:
             self._log_tick(info)
@@ -291,7 +293,7 @@ class MissionRunner:
         arrived = self.tree.root.status == py_trees.common.Status.SUCCESS and self._goal_distance() <= self.mission.goal.tolerance
         # a tree that succeeds away from the goal (a give-up that marked ground avoided) is not
         # an ending: the mission clock moves on, so limits.sim_time bounds every mission
-        if self.services.abort_reason is None and not arrived:
+        if self.services.log.abort_reason is None and not arrived:
             try:
                 self._check_perception()
                 self.rig.step(period)
@@ -323,25 +325,25 @@ class MissionRunner:
         the robot thinks it is); each stop, with its cause, goes to ``perception_stops``."""
         services = self.services
         now = self.rig.time
-        last = services.last_frame_stamp
+        last = services.maps.last_frame_stamp
         cause = None
         if self._odometry_jump_at is not None and (last is None or last <= self._odometry_jump_at):
             cause = self._odometry_jump
         elif last is None or now - last > self.mission.limits.max_frame_age:
             age = "no frame yet" if last is None else f"the newest frame in the maps is {now - last:.1f} s old"
-            cause = age + (f" ({services.perception_problem})" if services.perception_problem else "")
+            cause = age + (f" ({services.maps.perception_problem})" if services.maps.perception_problem else "")
         else:
             self._odometry_jump_at = None
-            services.odometry_suspect = False
+            services.safety.odometry_suspect = False
         open_stop = self.perception_stops[-1] if self.perception_stops and self.perception_stops[-1]["until"] is None else None
         if cause is not None:
             self.rig.stop()
             if open_stop is None:
                 self.perception_stops.append({"t": round(now, 2), "until": None, "cause": cause})
-                services.event(f"stopped: {cause}")
+                services.log.event(f"stopped: {cause}")
         elif open_stop is not None:
             open_stop["until"] = round(now, 2)
-            services.event(f"perception back after {now - open_stop['t']:.1f} s: going on")
+            services.log.event(f"perception back after {now - open_stop['t']:.1f} s: going on")
 
     def _after_step(self) -> None:
         state = self.rig.state()
@@ -357,7 +359,7 @@ class MissionRunner:
             self._odometry_jump_at = self.rig.time
             self._odometry_jump = (f"odometry jumped {jump:.2f} m in one tick (at most {limit:.2f} m at "
                                    f"{self.mission.robot.speed:g} m/s)")
-            self.services.event(f"{self._odometry_jump}: the map frame absorbs it (map <- odom moved by "
+            self.services.log.event(f"{self._odometry_jump}: the map frame absorbs it (map <- odom moved by "
                                 f"{dx:+.2f} m, {dy:+.2f} m)")
             state = self.rig.state()
             x, y = float(state.pose.x), float(state.pose.y)
@@ -372,15 +374,15 @@ class MissionRunner:
         # or the trunk leaning over planted feet to probe, is no step
         stowed = self.rig.arm_status().phase == ArmPhase.STOWED
         if stowed and not jumped and self._odometry_jump_at is None:
-            self.services.trail.append((x, y))
+            self.services.safety.trail.append((x, y))
         moved = not jumped and jump > 0.02 and stowed
-        problem = self.services.footprint_problem(state.pose.xy) if moved else None
+        problem = self.services.safety.footprint_problem(state.pose.xy) if moved else None
         if problem is not None:  # the policy (trusting vision or not) is applied by footprint_problem
             self.safety_violations.append({"t": round(self.rig.time, 2), "at": [round(x, 2), round(y, 2)], "problem": problem})
         # ground is stood on where odometry can be trusted: not while a jump is unresolved
-        self.services.odometry_suspect = self._odometry_jump_at is not None
-        if not self.services.odometry_suspect:
-            self.services.mark_stood_on()
+        self.services.safety.odometry_suspect = self._odometry_jump_at is not None
+        if not self.services.safety.odometry_suspect:
+            self.services.safety.mark_stood_on()
 
     def _goal_distance(self) -> float:
         try:
@@ -397,16 +399,16 @@ class MissionRunner:
         if fall is not None:
             self.falls.append({"t": round(fall.stamp, 2), "reason": fall.reason, "at": [round(v, 2) for v in fall.position]})
             return self.end(Outcome.FELL, fall.reason)
-        if self.services.abort_reason is not None:
-            return self.end(Outcome.ABORTED, self.services.abort_reason)
+        if self.services.log.abort_reason is not None:
+            return self.end(Outcome.ABORTED, self.services.log.abort_reason)
         if status == py_trees.common.Status.SUCCESS and self._goal_distance() <= self.mission.goal.tolerance:
             return self.end(Outcome.REACHED, "goal reached")
-        if self.services.stuck_reason is not None:
-            return self.end(Outcome.STUCK, self.services.stuck_reason)
-        if self.services.no_path_reason is not None:
+        if self.services.log.stuck_reason is not None:
+            return self.end(Outcome.STUCK, self.services.log.stuck_reason)
+        if self.services.log.no_path_reason is not None:
             self._no_path_ticks += 1
             if self._no_path_ticks >= NO_PATH_TICKS:
-                return self.end(Outcome.NO_PATH, f"no path to the goal: {self.services.no_path_reason}")
+                return self.end(Outcome.NO_PATH, f"no path to the goal: {self.services.log.no_path_reason}")
         else:
             self._no_path_ticks = 0
         if self.rig.time >= self.mission.limits.sim_time:
@@ -420,7 +422,7 @@ class MissionRunner:
             for label, call in (("rig stop", self.rig.stop), ("arm retract", self.rig.arm_retract)):
                 try:  # bounded through the plugin-call thread: the rig may be what hung
                     if self.services is not None:
-                        self.services.call(label, call)
+                        self.services.calls.call(label, call)
                     else:
                         call()
                 except Exception as exc:
@@ -467,7 +469,7 @@ class MissionRunner:
             wall_time_s=round(time.perf_counter() - self._wall_start, 3),
             ticks=self.ticks,
             distance_m=round(self.distance, 3),
-            probes=[dict(p) for p in (services.probes if services else [])],
+            probes=[dict(p) for p in (services.log.probes if services else [])],
             falls=self.falls,
             regions_entered=self.regions_entered,
             final_pose=final,
@@ -475,7 +477,7 @@ class MissionRunner:
             tree=self.mission.tree if isinstance(self.mission.tree, str) else "inline",
             warnings=self.warnings,
             safety_violations=self.safety_violations,
-            events=[[round(t, 2), e] for t, e in (services.events if services else [])],
+            events=[[round(t, 2), e] for t, e in (services.log.events if services else [])],
             trajectory_hash=self.trajectory_hash(),
             perception_stops=self.perception_stops,
         )

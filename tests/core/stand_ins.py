@@ -32,9 +32,10 @@ class StandInRig:
 
 
 class HandMadeMap(MissionServices):
-    """Services whose costmap is the test's own."""
+    """Services whose costmap is the test's own (``cm``)."""
 
     cm: Costmap | None = None
 
-    def costmap(self) -> Costmap:
-        return self.cm
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.maps.costmap = lambda: self.cm

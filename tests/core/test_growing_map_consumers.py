@@ -50,21 +50,21 @@ def test_services_follow_a_growing_map():
     s = MissionServices(mission=mission, rig=StandingRig(), mapper=mapper, segmenter=None, path_planner=None,
                         probe_planner=None, force_sensor=None)
     start = np.array([0.0, 0.0])
-    stood = int(s.stood_on.sum())  # the disk of 0.3 + 0.5 m round the start
-    assert s.footprint_problem(start) is None
-    assert s.footprint_problem(np.array([5.0, 0.0])) == "unobserved ground"
+    stood = int(s.maps.stood_on.sum())  # the disk of 0.3 + 0.5 m round the start
+    assert s.safety.footprint_problem(start) is None
+    assert s.safety.footprint_problem(np.array([5.0, 0.0])) == "unobserved ground"
     # a frame at x = 10 m reaches x 10.42 m plus 6 cells: the window grows to 512 cells along x
     # (x in [-9.6, 16.0) m: -192 .. 320 on the lattice, whole tiles, at most 512)
     mapper.integrate(down_frame(10.0, 0.0))
-    s.invalidate()
+    s.maps.invalidate()
     geo = mapper.geometry
     assert geo.origin == pytest.approx((-9.6, -9.6)) and geo.shape == (512, 384)
-    assert s.stood_on.shape == s.blind.shape == s.safety_layer().shape == geo.shape
-    assert int(s.stood_on.sum()) == stood  # the same cells, at the same world positions
-    assert s.stood_on[tuple(geo.world_to_cell(start[None])[0])]
-    assert s.footprint_problem(start) is None
-    assert s.footprint_problem(np.array([10.0, 0.0])) is None  # seen now
-    assert s.costmap().geometry == geo
+    assert s.maps.stood_on.shape == s.maps.blind.shape == s.safety.safety_layer().shape == geo.shape
+    assert int(s.maps.stood_on.sum()) == stood  # the same cells, at the same world positions
+    assert s.maps.stood_on[tuple(geo.world_to_cell(start[None])[0])]
+    assert s.safety.footprint_problem(start) is None
+    assert s.safety.footprint_problem(np.array([10.0, 0.0])) is None  # seen now
+    assert s.maps.costmap().geometry == geo
 
 
 def test_a_goal_beyond_the_map_is_planned_toward_through_its_nearest_point():

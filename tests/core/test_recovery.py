@@ -72,19 +72,20 @@ class _Rig:
 
 
 def _services(rig: _Rig, trail=(), unseen=None) -> SimpleNamespace:
-    services = SimpleNamespace(rig=rig, probes=[], events=[], stuck_reason=None, trail=list(trail), unseen_at=unseen,
+    log = SimpleNamespace(probes=[], events=[], stuck_reason=None)
+    log.event = lambda text: log.events.append((rig.time, text))
+    safety = SimpleNamespace(trail=list(trail), unseen_at=unseen,
+                             lethal_under=lambda points: np.zeros(len(points), dtype=bool),
+                             path_problem=lambda points: None)  # every step safe
+    services = SimpleNamespace(rig=rig, log=log, safety=safety, maps=SimpleNamespace(last_frame_stamp=0.0),
                                mission=SimpleNamespace(limits=SimpleNamespace(max_frame_age=1.0, rate=5.0)))
     services.now = lambda: rig.time
-    services.event = lambda text: services.events.append((rig.time, text))
-    services.last_frame_stamp = 0.0
-    services.lethal_under = lambda points: np.zeros(len(points), dtype=bool)
-    services.path_problem = lambda points: None  # every step safe
     return services
 
 
 def _tick(behaviour, services, t: float) -> Status:
     services.rig.time = t
-    services.last_frame_stamp = t  # frames keep coming
+    services.maps.last_frame_stamp = t  # frames keep coming
     behaviour.tick_once()
     return behaviour.status
 
@@ -103,15 +104,15 @@ def test_a_stall_calls_for_a_recovery_and_the_fourth_at_one_place_is_stuck():
     outcomes = []
     for _ in range(4):  # each stall: 15 s standing, then the next series starts from a fresh anchor
         start = t
-        while _tick(node, services, t) == Status.FAILURE and services.stuck_reason is None:
+        while _tick(node, services, t) == Status.FAILURE and services.log.stuck_reason is None:
             t = round(t + 0.2, 6)
         outcomes.append((round(t - start, 6), node.status))
         t = round(t + 0.2, 6)
     assert [o[0] for o in outcomes] == [15.0, 15.0, 15.0, 15.0]
     assert [o[1] for o in outcomes] == [Status.SUCCESS] * 3 + [Status.FAILURE]
-    assert [e for _, e in services.events] == [
+    assert [e for _, e in services.log.events] == [
         f"no progress: moved less than 0.5 m in 15 s at (2.00, 1.00); recovery {k} of 3" for k in (1, 2, 3)]
-    assert services.stuck_reason.startswith("moved less than 0.5 m in 15 s at (2.00, 1.00) after 3 recoveries")
+    assert services.log.stuck_reason.startswith("moved less than 0.5 m in 15 s at (2.00, 1.00) after 3 recoveries")
 
 
 def test_stalls_at_new_places_start_a_new_count():
@@ -122,7 +123,7 @@ def test_stalls_at_new_places_start_a_new_count():
         rig.xy = (2.0 * k, 0.0)
         statuses = [_tick(node, services, 10.0 * k + 0.2 * i) for i in range(6)]
         assert Status.SUCCESS in statuses
-    assert services.stuck_reason is None
+    assert services.log.stuck_reason is None
 
 
 def test_probing_and_lost_frames_are_not_stalls():
@@ -134,10 +135,10 @@ def test_probing_and_lost_frames_are_not_stalls():
     rig.phase = ArmPhase.STOWED
     for k in range(200):  # 40 s with the newest frame 5 s old
         rig.time = 40.0 + 0.2 * k
-        services.last_frame_stamp = 35.0
+        services.maps.last_frame_stamp = 35.0
         node.tick_once()
         assert node.status == Status.FAILURE
-    services.probes.append({})  # a press: the clock starts again
+    services.log.probes.append({})  # a press: the clock starts again
     assert _tick(node, services, 80.0) == Status.FAILURE
     assert _tick(node, services, 94.9) == Status.FAILURE
     assert _tick(node, services, 95.0) == Status.SUCCESS
@@ -245,7 +246,7 @@ def test_a_step_off_the_trail_onto_lethal_ground_stops_the_back_up():
         checked.append(points)
         return np.abs(points[:, 1]) > 0.01  # lethal beside the trail (y = 0), 2 cm off it
 
-    services.lethal_under = lethal_behind
+    services.safety.lethal_under = lethal_behind
     node = _back_up(services)
     assert _tick(node, services, 0.0) == Status.FAILURE
     assert node.feedback_message.startswith("backing up stopped: lethal ground behind")

@@ -95,7 +95,7 @@ def test_a_dearer_path_replans_a_cheaper_one_does_not(setup):
 def test_a_map_revision_or_leaving_the_path_replans(setup):
     plan, services, planner, rig = setup
     plan.update()
-    services.revise()  # e.g. a probe result was fused into the map
+    services.maps.revise()  # e.g. a probe result was fused into the map
     rig.time = 0.2
     plan.update()
     assert planner.calls == 2

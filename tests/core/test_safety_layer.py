@@ -12,7 +12,8 @@ import pytest
 
 from terraprobe.mapping import mapper_for
 from terraprobe.schema import Mission
-from terraprobe.services import AVOIDED, LETHAL, UNPROBED, UNSEEN, MissionServices
+from terraprobe.safety import AVOIDED, LETHAL, UNPROBED, UNSEEN
+from terraprobe.services import MissionServices
 from terraprobe.terrain.box import Box
 from terraprobe.rig import ArmPhase, ArmStatus, Footprint
 from terraprobe.types import Pose2D, RobotState
@@ -51,8 +52,8 @@ def _seen_flat_services(rig=None, **mission_keys) -> MissionServices:
     mapper.map["traversability"][...] = 1.0
     s = MissionServices(mission=mission, rig=rig or StandingRig(), mapper=mapper, segmenter=None,
                         path_planner=None, probe_planner=None, force_sensor=None)
-    s.stood_on[...] = False
-    s.invalidate()
+    s.maps.stood_on[...] = False
+    s.maps.invalidate()
     return s
 
 
@@ -71,121 +72,121 @@ def test_the_footprint_is_the_rigs():
         s = _seen_flat_services(rig=rig)
         assert s.footprint_radius == radius
         s.mapper.map["traversability"][28, 20] = 0.1
-        s.invalidate()
-        assert (s.footprint_problem(centre(20, 20)) == "lethal ground") is blocked
+        s.maps.invalidate()
+        assert (s.safety.footprint_problem(centre(20, 20)) == "lethal ground") is blocked
         # inflated by radius + 0.1 m, 0.4 or 0.55 m: cell 19 lies 9 cells (0.45 m) from it
-        assert bool(s.costmap().lethal[19, 20]) is blocked
+        assert bool(s.maps.costmap().lethal[19, 20]) is blocked
 
 
 def test_observed_traversable_ground_is_safe(services):
-    assert services.footprint_problem(centre(20, 20)) is None
-    assert services.path_problem(np.array([centre(10, 10), centre(20, 20), centre(30, 30)])) is None
-    assert not services.safety_layer().any()
+    assert services.safety.footprint_problem(centre(20, 20)) is None
+    assert services.safety.path_problem(np.array([centre(10, 10), centre(20, 20), centre(30, 30)])) is None
+    assert not services.safety.safety_layer().any()
 
 
 def test_single_cell_gap_is_tolerated_two_cells_are_not(services):
     services.mapper.observed[20, 20] = False
-    services.invalidate()
-    assert services.safety_layer()[20, 20] == 0  # four seen neighbours: an isolated gap
-    assert services.footprint_problem(centre(20, 20)) is None
+    services.maps.invalidate()
+    assert services.safety.safety_layer()[20, 20] == 0  # four seen neighbours: an isolated gap
+    assert services.safety.footprint_problem(centre(20, 20)) is None
     services.mapper.observed[20, 21] = False
-    services.invalidate()
-    assert services.safety_layer()[20, 20] == UNSEEN
-    assert services.footprint_problem(centre(20, 20)) == "unobserved ground"
+    services.maps.invalidate()
+    assert services.safety.safety_layer()[20, 20] == UNSEEN
+    assert services.safety.footprint_problem(centre(20, 20)) == "unobserved ground"
 
 
 def test_stood_on_counts_as_seen(services):
     services.mapper.observed[18:23, 18:23] = False
-    services.invalidate()
-    assert services.footprint_problem(centre(20, 20)) == "unobserved ground"
-    services.stood_on[18:23, 18:23] = True
-    services.invalidate()
-    assert services.footprint_problem(centre(20, 20)) is None
+    services.maps.invalidate()
+    assert services.safety.footprint_problem(centre(20, 20)) == "unobserved ground"
+    services.maps.stood_on[18:23, 18:23] = True
+    services.maps.invalidate()
+    assert services.safety.footprint_problem(centre(20, 20)) is None
 
 
 def test_blocked_by_unseen_ground_the_services_say_where_it_lies(services):
     """``unseen_at``: the centre of the unseen cells under the blocked footprint, the ground a
     recovery turns the camera to (not the footprint's centre)."""
     services.mapper.observed[24:26, 20:22] = False  # cells 4-5 ahead, 0-1 aside: inside the disk
-    services.invalidate()
-    services.note_unseen(centre(20, 20))
+    services.maps.invalidate()
+    services.safety.note_unseen(centre(20, 20))
     # the four cells average to index (24.5, 20.5), whose centre is (24.5 + 0.5) * 0.05 = 1.25 m
     # and (20.5 + 0.5) * 0.05 = 1.05 m
-    np.testing.assert_allclose(services.unseen_at, [1.25, 1.05])
-    services.note_unseen(centre(10, 10))  # nothing unseen under this one: its own centre
-    np.testing.assert_allclose(services.unseen_at, centre(10, 10))
+    np.testing.assert_allclose(services.safety.unseen_at, [1.25, 1.05])
+    services.safety.note_unseen(centre(10, 10))  # nothing unseen under this one: its own centre
+    np.testing.assert_allclose(services.safety.unseen_at, centre(10, 10))
 
 
 def test_ground_stood_on_is_safe_whatever_the_map_reads_there_now(services):
     services.mapper.map["traversability"][25, 20] = 0.1  # lethal, inside the footprint at (20, 20)
-    services.invalidate()
-    assert services.footprint_problem(centre(20, 20)) == "lethal ground"
-    services.stood_on[25, 20] = True  # the legs carried the robot over it
-    services.invalidate()
-    assert services.safety_layer()[25, 20] == 0
-    assert services.footprint_problem(centre(20, 20)) is None
+    services.maps.invalidate()
+    assert services.safety.footprint_problem(centre(20, 20)) == "lethal ground"
+    services.maps.stood_on[25, 20] = True  # the legs carried the robot over it
+    services.maps.invalidate()
+    assert services.safety.safety_layer()[25, 20] == 0
+    assert services.safety.footprint_problem(centre(20, 20)) is None
 
 
 def test_lethal_cell_inside_and_just_outside_the_footprint(services):
     services.mapper.map["traversability"][25, 20] = 0.1  # 5 cells = 0.25 m away: inside
-    services.invalidate()
-    assert services.safety_layer()[25, 20] == LETHAL
-    assert services.footprint_problem(centre(20, 20)) == "lethal ground"
-    assert services.footprint_problem(centre(18, 20)) is None  # 7 cells = 0.35 m: outside
+    services.maps.invalidate()
+    assert services.safety.safety_layer()[25, 20] == LETHAL
+    assert services.safety.footprint_problem(centre(20, 20)) == "lethal ground"
+    assert services.safety.footprint_problem(centre(18, 20)) is None  # 7 cells = 0.35 m: outside
     # the first of several footprint centres that touches it
-    found = services.path_problem(np.array([centre(10, 20), centre(15, 20), centre(21, 20), centre(25, 20)]))
+    found = services.safety.path_problem(np.array([centre(10, 20), centre(15, 20), centre(21, 20), centre(25, 20)]))
     assert found == (2, "lethal ground")
 
 
 def test_lethal_under_each_footprint(services):
     services.mapper.map["traversability"][25, 20] = 0.1
     services.mapper.observed[5:8, 5:8] = False  # unseen is not lethal
-    services.invalidate()
-    found = services.lethal_under(np.array([centre(20, 20), centre(18, 20), centre(6, 6)]))
+    services.maps.invalidate()
+    found = services.safety.lethal_under(np.array([centre(20, 20), centre(18, 20), centre(6, 6)]))
     assert found.tolist() == [True, False, False]  # 5 cells (inside), 7 cells (outside), unseen only
 
 
 def test_unseen_is_named_before_lethal(services):
     services.mapper.map["traversability"][22, 20] = 0.0
     services.mapper.observed[18, 20] = services.mapper.observed[18, 21] = False
-    services.invalidate()
-    assert services.footprint_problem(centre(20, 20)) == "unobserved ground"
+    services.maps.invalidate()
+    assert services.safety.footprint_problem(centre(20, 20)) == "unobserved ground"
 
 
 def _plant_region(services) -> int:
     codes = np.zeros(services.mapper.map.geometry.shape, dtype=np.int32)
     codes[24:30, 18:23] = 1  # plants (the first questionable class)
     services.mapper.regions.update(codes, Box(0, codes.shape[0], 0, codes.shape[1]))
-    services.invalidate()
+    services.maps.invalidate()
     (rid,) = services.mapper.regions.ids()
     return rid
 
 
 def test_unprobed_region_probed_region_and_trusting_vision(services):
     rid = _plant_region(services)
-    assert services.safety_layer()[25, 20] == UNPROBED
-    assert services.footprint_problem(centre(20, 20)) == f"questionable region {rid} not probed"
-    assert services.footprint_problem(centre(17, 20)) is None  # 7 cells from the region's edge
-    services.policy.allow_questionable = True
-    assert services.footprint_problem(centre(20, 20)) is None
-    services.policy.allow_questionable = False
-    services.apply_probe(rid, 0.0)  # hard ground under the plants
-    assert services.revision == 1
-    assert services.footprint_problem(centre(20, 20)) is None
+    assert services.safety.safety_layer()[25, 20] == UNPROBED
+    assert services.safety.footprint_problem(centre(20, 20)) == f"questionable region {rid} not probed"
+    assert services.safety.footprint_problem(centre(17, 20)) is None  # 7 cells from the region's edge
+    services.safety.policy.allow_questionable = True
+    assert services.safety.footprint_problem(centre(20, 20)) is None
+    services.safety.policy.allow_questionable = False
+    services.maps.apply_probe(rid, 0.0)  # hard ground under the plants
+    assert services.maps.revision == 1
+    assert services.safety.footprint_problem(centre(20, 20)) is None
 
 
 def test_avoided_region(services):
     rid = _plant_region(services)
-    services.avoid_region(rid, "could not be probed")
-    assert services.safety_layer()[25, 20] == AVOIDED
-    assert services.footprint_problem(centre(20, 20)) == f"avoided region {rid} (could not be probed)"
-    services.policy.allow_questionable = True  # trusting vision does not enter an avoided region
-    assert services.footprint_problem(centre(20, 20)) == f"avoided region {rid} (could not be probed)"
+    services.maps.avoid_region(rid, "could not be probed")
+    assert services.safety.safety_layer()[25, 20] == AVOIDED
+    assert services.safety.footprint_problem(centre(20, 20)) == f"avoided region {rid} (could not be probed)"
+    services.safety.policy.allow_questionable = True  # trusting vision does not enter an avoided region
+    assert services.safety.footprint_problem(centre(20, 20)) == f"avoided region {rid} (could not be probed)"
 
 
 def _update_codes(services, codes: np.ndarray) -> None:
     services.mapper.relabel(codes.astype(np.int8), Box(0, codes.shape[0], 0, codes.shape[1]))
-    services.invalidate()
+    services.maps.invalidate()
 
 
 def test_an_avoided_region_that_grows_unprobed_is_avoided_whole(services):
@@ -193,11 +194,11 @@ def test_an_avoided_region_that_grows_unprobed_is_avoided_whole(services):
     codes[24:27, 18:21] = 1
     _update_codes(services, codes)
     (rid,) = services.mapper.regions.ids()
-    services.avoid_region(rid, "could not be probed")
+    services.maps.avoid_region(rid, "could not be probed")
     codes[27:32, 18:21] = 1  # the camera sees more of the same bush: still unknown ground
     _update_codes(services, codes)
     assert services.mapper.regions.ids() == [rid]
-    assert services.safety_layer()[31, 20] == AVOIDED
+    assert services.safety.safety_layer()[31, 20] == AVOIDED
 
 
 def test_an_avoided_speck_merging_into_a_probed_region_stays_a_speck(services):
@@ -206,40 +207,40 @@ def test_an_avoided_speck_merging_into_a_probed_region_stays_a_speck(services):
     codes[10:30, 10:20] = 1
     _update_codes(services, codes)
     (bush,) = services.mapper.regions.ids()
-    services.apply_probe(bush, 0.0, at=(0.75, 0.75))  # 2 m coverage: the whole 2 m x 2 m map
+    services.maps.apply_probe(bush, 0.0, at=(0.75, 0.75))  # 2 m coverage: the whole 2 m x 2 m map
     codes[10:12, 30:32] = 1  # 11 cells from the bush: a region of its own
     _update_codes(services, codes)
     speck = max(services.mapper.regions.ids())
     assert speck != bush
-    services.avoid_region(speck, "could not be probed")
+    services.maps.avoid_region(speck, "could not be probed")
     codes[10:12, 20:30] = 1  # a strip of plant labels joins them: one region, the bush's id
     _update_codes(services, codes)
     assert services.mapper.regions.ids() == [bush]
-    layer = services.safety_layer()
+    layer = services.safety.safety_layer()
     assert (layer[10:12, 30:32] == AVOIDED).all()  # the cells given up on stay given up on
     assert layer[20, 15] == 0 and layer[11, 25] == 0  # the bush and the strip carry its probe
-    assert services.footprint_problem(centre(20, 15)) is None
-    assert services.footprint_problem(centre(11, 36)) == f"avoided region {bush} (could not be probed)"
-    cm = services.costmap()
+    assert services.safety.footprint_problem(centre(20, 15)) is None
+    assert services.safety.footprint_problem(centre(11, 36)) == f"avoided region {bush} (could not be probed)"
+    cm = services.maps.costmap()
     assert np.isinf(cm.cost[11, 31]) and np.isfinite(cm.cost[20, 15])
 
 
 def test_map_edge_and_outside(services):
     # cells beyond the edge are not tested; a footprint wholly beyond it is
-    assert services.footprint_problem(centre(0, 0)) is None
-    assert services.footprint_problem(np.array([-1.0, 1.0])) == "outside the map"
+    assert services.safety.footprint_problem(centre(0, 0)) is None
+    assert services.safety.footprint_problem(np.array([-1.0, 1.0])) == "outside the map"
     services.mapper.map["traversability"][0, 3] = 0.0
-    services.invalidate()
-    assert services.path_problem(np.array([[-1.0, 1.0], [0.02, 0.02]])) == (0, "outside the map")
-    assert services.path_problem(np.array([[0.3, 1.0], [-0.2, 0.1]])) == (1, "lethal ground")
+    services.maps.invalidate()
+    assert services.safety.path_problem(np.array([[-1.0, 1.0], [0.02, 0.02]])) == (0, "outside the map")
+    assert services.safety.path_problem(np.array([[0.3, 1.0], [-0.2, 0.1]])) == (1, "lethal ground")
 
 
 def test_the_layer_is_cached_until_invalidated(services):
-    assert services.footprint_problem(centre(20, 20)) is None
+    assert services.safety.footprint_problem(centre(20, 20)) is None
     services.mapper.map["traversability"][20, 20] = 0.0
-    assert services.footprint_problem(centre(20, 20)) is None  # the cached layer
-    services.invalidate()
-    assert services.footprint_problem(centre(20, 20)) == "lethal ground"
+    assert services.safety.footprint_problem(centre(20, 20)) is None  # the cached layer
+    services.maps.invalidate()
+    assert services.safety.footprint_problem(centre(20, 20)) == "lethal ground"
 
 
 def test_giving_up_waits_until_the_unprobed_ground_is_near(services):
@@ -258,10 +259,10 @@ def test_giving_up_waits_until_the_unprobed_ground_is_near(services):
     far = AvoidRegion("give-up-later", {"defer_beyond": 0.8}, context)
     assert far.update() == py_trees.common.Status.FAILURE
     assert far.feedback_message == f"region {rid}: its unprobed ground is 0.9 m away: closer first"
-    assert services.avoid_regions == {}
+    assert services.maps.avoid_regions == {}
     near = AvoidRegion("give-up-now", {"defer_beyond": 0.9}, context)
     assert near.update() == py_trees.common.Status.SUCCESS
-    assert services.avoid_regions == {rid: "could not be probed"}
+    assert services.maps.avoid_regions == {rid: "could not be probed"}
     py_trees.blackboard.Blackboard.clear()
 
 
@@ -275,9 +276,9 @@ def test_a_give_up_near_a_point_avoids_the_unprobed_ground_within_a_metre_of_it(
     codes[2:38, 19:22] = 1  # a strip x 0.1 .. 1.9 m at y ~ 1.0 m
     mapper.relabel(codes, Box(0, 40, 0, 40))
     (rid,) = mapper.regions.ids()
-    s.apply_probe(rid, 0.0, at=(0.3, 1.025))  # firm, coverage 0.5 m: x up to 0.8 m
-    s.avoid_region(rid, "could not be probed", near=(1.9, 1.025))
-    layer = s.safety_layer()
+    s.maps.apply_probe(rid, 0.0, at=(0.3, 1.025))  # firm, coverage 0.5 m: x up to 0.8 m
+    s.maps.avoid_region(rid, "could not be probed", near=(1.9, 1.025))
+    layer = s.safety.safety_layer()
     assert layer[10, 20] == 0  # x = 0.525: pressed
     assert layer[16, 20] == UNPROBED  # x = 0.825: 0.525 m from the press, 1.075 m from the give-up
     assert layer[22, 20] == AVOIDED  # x = 1.125: 0.775 m from where it gave up

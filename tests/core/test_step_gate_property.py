@@ -88,9 +88,9 @@ def test_no_step_lands_on_ground_the_rule_forbids(unseen, lethal, region, start,
     rig = UnicycleRig(*start)
     services = MissionServices(mission=mission, rig=rig, mapper=mapper, segmenter=None, path_planner=None,
                                probe_planner=None, force_sensor=None)
-    services.stood_on[...] = False
-    services.invalidate()
-    if services.footprint_problem(rig.pose.xy) is not None:
+    services.maps.stood_on[...] = False
+    services.maps.invalidate()
+    if services.safety.footprint_problem(rig.pose.xy) is not None:
         return  # the property is about steps from safe ground
     driver = PathDriver(Follower(services), FollowParams())
     points = np.asarray(path, dtype=float)
@@ -100,5 +100,5 @@ def test_no_step_lands_on_ground_the_rule_forbids(unseen, lethal, region, start,
         rig.step()
         moved = math.hypot(rig.pose.x - before.x, rig.pose.y - before.y) > 1e-9
         if moved:
-            problem = services.footprint_problem(rig.pose.xy)
+            problem = services.safety.footprint_problem(rig.pose.xy)
             assert problem is None, f"stepped from {before} onto {problem} at {rig.pose}"

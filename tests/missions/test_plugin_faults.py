@@ -109,7 +109,7 @@ def test_a_failing_plugin_stops_the_robot_and_is_named(kind, fault, tmp_path):
     loaded = load_mission("plants-on-soft-soil", [f"plugins.{kind}.use=bad", "limits.sim_time=40"], registry)
     runner = MissionRunner(loaded, registry, out_dir=tmp_path)
     runner.setup()
-    runner.services.call_timeout_s = CALL_BUDGET_S
+    runner.services.calls.timeout_s = CALL_BUDGET_S
     runner.run()
     report = runner.finish()
     saved = json.loads((tmp_path / "report.json").read_text())

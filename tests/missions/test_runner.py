@@ -190,7 +190,7 @@ class HangingSegmenter:
 
 def test_a_plugin_that_hangs_aborts_the_mission_and_is_named(tmp_path):
     runner = _runner_with_plugin(tmp_path, "segmenter", "stuck", HangingSegmenter)
-    runner.services.call_timeout_s = 0.5  # the default is 30 s of wall time
+    runner.services.calls.timeout_s = 0.5  # the default is 30 s of wall time
     runner.tick()
     report = runner.finish()
     assert report["outcome"] == "aborted"
@@ -229,7 +229,7 @@ def test_tick_overhead_benchmark_measures_both_figures_and_restores_perceive(mon
     perceive = next(n for n in runner.tree.root.iterate() if n.name == "perceive")
     assert perceive.update.__qualname__.startswith("_checked_update")  # the runner's checked update again
     assert perceive.update() in tuple(py_trees.common.Status)  # ... calling perceive's own
-    assert len(runner.services.probes) == 0 and runner.services.version > 0
+    assert len(runner.services.log.probes) == 0 and runner.services.maps.version > 0
 
 
 def test_outcomes_are_one_list():
