@@ -31,7 +31,8 @@ if TYPE_CHECKING:
 __all__ = ["Locator", "LoadedMission", "Problem", "bundled_missions", "dotted", "find_mission", "load_mission",
            "load_mission_text", "mission_dir", "model_at"]
 
-PLUGIN_KINDS = ("segmenter", "path_planner", "probe_planner", "force_sensor", "rig")
+#: The plugin kinds a mission names under ``plugins:`` (the schema's fields, in their order).
+PLUGIN_KINDS: tuple[str, ...] = tuple(Plugins.model_fields)
 
 
 @dataclass

@@ -22,17 +22,16 @@ from typing import Any
 import numpy as np
 import py_trees
 
-from terraprobe.calls import CallThread, culprit
+from terraprobe.calls import PLUGIN_CALL_TIMEOUT_S, CallThread, culprit
 from terraprobe.components import create
-from terraprobe.loader import LoadedMission
+from terraprobe.errors import PluginError
+from terraprobe.loader import PLUGIN_KINDS, LoadedMission
 from terraprobe.mapping import mapper_for
 from terraprobe.odometry import MapFrameRig
 from terraprobe.plugin_manager import Registry
 from terraprobe.plugins_api import PluginContext
 from terraprobe.report import Outcome, Report, write_report
 from terraprobe.rig import ArmPhase
-from terraprobe.errors import PluginError
-from terraprobe.calls import PLUGIN_CALL_TIMEOUT_S
 from terraprobe.safety import SafetyPolicy
 from terraprobe.services import MissionServices
 from terraprobe.trees import build_tree
@@ -167,7 +166,7 @@ class MissionRunner:
         context.clock = lambda: self.rig.time
         self.mapper = mapper_for(mission)
         made = {}
-        for kind in ("segmenter", "path_planner", "probe_planner", "force_sensor"):
+        for kind in (k for k in PLUGIN_KINDS if k != "rig"):  # the rig is built first, above
             ref = mission.plugin(kind)
             made[kind] = create(self.registry, kind, ref.use, ref.with_, context)
         self.recorder = self._make_recorder()
