@@ -122,7 +122,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
                 runner.end(Outcome.ERROR, f"wall-clock limit {spec.wall_limit_s:.0f} s passed at sim time {runner.rig.time:.1f} s")
                 row["error"] = runner.reason
         report = runner.finish()
-        areas = [p.area for p in loaded.mission.world.patches if p.name in spec.questionable_patches]
+        from terraprobe.sim.mission_schema import sim_world
+
+        areas = [p.area for p in sim_world(loaded.mission).patches if p.name in spec.questionable_patches]
         row.update({
             "outcome": report["outcome"], "falls": len(report["falls"]),
             "entered_lethal": [n for n in report["regions_entered"] if n in spec.lethal_patches],

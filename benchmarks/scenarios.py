@@ -216,7 +216,7 @@ def truth_grid(world: dict[str, Any], clearance: float = CLEARANCE_M,
     """The lethal-ground raster of a world (mission syntax): collapsible and pit patches (the
     later patch wins, as in the rig), blocks and rock fields; cells outside the bounds are
     lethal; all inflated by ``clearance`` m."""
-    from terraprobe.schema import World
+    from terraprobe.sim.mission_schema import World
 
     w = World.model_validate(world)
     x0, y0, x1, y1 = w.bounds

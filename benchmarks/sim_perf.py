@@ -19,9 +19,9 @@ import time
 
 
 def _mission():
-    from terraprobe.schema import Mission
+    from terraprobe.sim.mission_schema import sim_mission
 
-    return Mission.model_validate({
+    return sim_mission({
         "terraprobe": 1, "name": "sim-perf",
         "world": {"bounds": [-1.0, -3.0, 10.0, 3.0], "ground": "hard",
                   "patches": [{"name": "bush", "area": {"box": [3.0, 0.5, 5.0, 2.5]}, "cover": "plants",

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 
 from terraprobe.plugins_api import PluginContext
 from terraprobe.schema import Mission
+from terraprobe.sim.mission_schema import sim_mission
 
 #: How long each trial walks (s of mission time) and the command period (s).
 WALK_S = 12.0
@@ -29,7 +30,7 @@ def trial_mission(kind: str, height: float, seed: int, speed: float = 0.4) -> Mi
     """The trial world: hard ground, ``kind`` (rocks | block) of ``height`` m across x 1.5..3 m
     (rocks) or from x 1.5 m on (block)."""
     area = [1.5, -2.5, 3.0, 2.5] if kind == "rocks" else [1.5, -2.5, 7.5, 2.5]
-    return Mission.model_validate({
+    return sim_mission({
         "terraprobe": 1, "name": f"step-{kind}-{round(height * 100)}cm", "seed": seed,
         "world": {"bounds": [-1.0, -2.5, 7.5, 2.5], "ground": "hard", "patches": [],
                   "relief": [{"area": {"box": area}, "kind": kind, "height": height}]},

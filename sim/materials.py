@@ -18,7 +18,7 @@ arm presses ``PRESS_TRAVEL`` (0.03 m) past first contact, or until its force lim
 * ``pit``: a hole with its floor at the patch ``depth`` (default 1.0 m): nothing within probe
   travel, C = 1.
 
-``mission.materials`` overrides any of the three numbers per material.
+A mission's ``materials:`` overrides any of the three numbers per material.
 """
 
 from __future__ import annotations
@@ -57,7 +57,8 @@ DEFAULT_MATERIALS: dict[str, MaterialSpec] = {
 
 
 def resolve_materials(overrides: dict | None) -> dict[str, MaterialSpec]:
-    """The default table with ``mission.materials`` (name -> MaterialParams) laid over it."""
+    """The default table with the mission's ``materials`` (name ->
+    :class:`terraprobe.sim.mission_schema.MaterialParams`) laid over it."""
     table = dict(DEFAULT_MATERIALS)
     for name, params in (overrides or {}).items():
         base = table[name]

@@ -4,13 +4,16 @@ from __future__ import annotations
 
 from terraprobe.hookspecs import hookimpl
 from terraprobe.plugins_api import as_params
+from terraprobe.sim.mission_schema import SimSections
 from terraprobe.sim.params import PybulletRigParams
 
 
 class PybulletRigFactory:
-    """``factory(params, context)`` -> :class:`terraprobe.sim.rig.PybulletRig`."""
+    """``factory(params, context)`` -> :class:`terraprobe.sim.rig.PybulletRig`; the mission's
+    ``world``, ``materials`` and ``robot.model`` are this rig's (``mission_sections``)."""
 
     Params = PybulletRigParams
+    mission_sections = SimSections
 
     def __new__(cls, params=None, context=None):
         from terraprobe.sim.rig import PybulletRig

@@ -44,6 +44,7 @@ from terraprobe.sim.arm import LEAN, STOW, ProbeArmFSM, tipping_limit
 from terraprobe.sim.crust import TAU as LOAD_TAU
 from terraprobe.sim.gait import GaitParams, TrotGait
 from terraprobe.sim.materials import resolve_materials
+from terraprobe.sim.mission_schema import sim_sections
 from terraprobe.sim.params import PybulletRigParams
 from terraprobe.sim.robot import ARM_BASE_LEN, ARM_MOUNT, FOOT_RADIUS, LEGS, ArmGeometry, write_urdf
 from terraprobe.sim.world import build_world
@@ -64,6 +65,7 @@ class PybulletRig(Rig):
     def __init__(self, mission, params=None, seed: int = 0) -> None:
         import pybullet as p
 
+        sections = sim_sections(mission)  # before any pybullet client exists: a mission without a world fails here
         self.params = params if params is not None else PybulletRigParams()
         self.mission = mission
         self._p = p
@@ -80,7 +82,7 @@ class PybulletRig(Rig):
         p.setTimeStep(self._dt, physicsClientId=c)
         p.setPhysicsEngineParameter(numSolverIterations=prm.solver_iterations,
                                     deterministicOverlappingPairs=1, physicsClientId=c)
-        self.materials = resolve_materials(mission.materials)
+        self.materials = resolve_materials(sections.materials)
         self.world = build_world(p, c, mission, self.materials, np.random.default_rng(world_ss), floor_mesh=prm.gui)
         self._lut = self.world.class_lut()
 

@@ -30,6 +30,7 @@ from terraprobe.sim import visuals
 from terraprobe.sim.crust import Crust
 from terraprobe.sim.ground_caster import FLOOR_LIFT, Floors
 from terraprobe.sim.materials import CRUST_THICKNESS, CRUST_TILE_SIZE, PIT_DEPTH, TILE_SIZE, VOID_DEPTH, MaterialSpec
+from terraprobe.sim.mission_schema import World, sim_world
 from terraprobe.sim.raster import Grid, Rect, merge_rects
 from terraprobe.types import SEMANTIC_CLASSES
 
@@ -49,7 +50,7 @@ def ground_grid(mission) -> tuple[Grid, tuple[float, float, float, float] | None
     """The raster of the ground keys and, for a world wider than :data:`MAX_GROUND_CELLS`, the
     extent (xmin, ymin, xmax, ymax; m) of the plain ground around it (None: the raster is the
     whole world plus MARGIN). The raster's cells lie on the whole world's raster."""
-    world = mission.world
+    world = sim_world(mission)
     full = Grid.over(tuple(world.bounds), TILE_SIZE, MARGIN)
     if full.nx * full.ny <= MAX_GROUND_CELLS:
         return full, None
@@ -80,7 +81,7 @@ def plain_strips(outer: tuple[float, float, float, float], grid: Grid) -> list[t
 class SimWorld:
     """The built world: terrain bodies, class of each visual body, crust, lookups."""
 
-    world: object  # terraprobe.schema.World
+    world: World
     terrain_bodies: set[int] = field(default_factory=set)
     body_class: dict[int, int] = field(default_factory=dict)  # body id -> class index
     crust: Crust | None = None
@@ -138,9 +139,9 @@ def _box(p, cid, centre, half, rgba=None, orn=(0, 0, 0, 1), visual=True):
 
 def build_world(p, cid: int, mission, materials: dict[str, MaterialSpec], rng: np.random.Generator,
                 floor_mesh: bool = False) -> SimWorld:
-    """Create every static body of ``mission.world`` in client ``cid``; ``floor_mesh``: also a
+    """Create every static body of the mission's ``world`` in client ``cid``; ``floor_mesh``: also a
     textured mesh of the ground floors, for the GUI (the camera ray-casts them)."""
-    world = mission.world
+    world = sim_world(mission)
     sim = SimWorld(world=world)
     texture = visuals.ground_texture(rng)
     tex_path = visuals.texture_file(texture)

@@ -18,6 +18,7 @@ from terraprobe.diagnostics import Locator, Problem, pydantic_problems
 if TYPE_CHECKING:
     from terraprobe.plugin_manager import Component, Registry
     from terraprobe.plugins_api import PluginContext
+    from terraprobe.schema import RigSections
 
 
 def params_model(component: "Component") -> type[pydantic.BaseModel] | None:
@@ -25,6 +26,39 @@ def params_model(component: "Component") -> type[pydantic.BaseModel] | None:
     model = getattr(component.factory, "Params", None)
     if isinstance(model, type) and issubclass(model, pydantic.BaseModel):
         return model
+    return None
+
+
+def rig_sections(component: "Component", params: Mapping[str, Any] | None, registry: "Registry") -> "type[RigSections] | None":
+    """The model of the mission keys a rig owns (:class:`terraprobe.schema.RigSections`), or
+    None for a rig that owns none (a real robot).
+
+    The rig's factory declares it as ``mission_sections``: the model itself, or a callable
+    ``(params, registry) -> model | None`` for a rig whose keys depend on its ``with:`` mapping
+    (``params``, unvalidated), such as a wrapper that runs in the world of the rig it wraps.
+    Raises TypeError when the declaration is not such a model."""
+    from terraprobe.schema import RigSections
+
+    declared = getattr(component.factory, "mission_sections", None)
+    if declared is None:
+        return None
+    if not (isinstance(declared, type) and issubclass(declared, pydantic.BaseModel)):
+        if not callable(declared):
+            raise TypeError(f"mission_sections is {type(declared).__name__}, expected a RigSections model or a callable")
+        declared = declared(dict(params or {}), registry)
+        if declared is None:
+            return None
+    if not (isinstance(declared, type) and issubclass(declared, RigSections)):
+        raise TypeError(f"mission_sections gave {declared!r}, expected a subclass of terraprobe.schema.RigSections")
+    return declared
+
+
+def segmenter_classes(component: "Component") -> tuple[str, ...] | None:
+    """The class names a segmenter labels (its factory's ``classes``, index 0 the "no class"
+    ``none``), or None when it declares none."""
+    declared = getattr(component.factory, "classes", None)
+    if isinstance(declared, (tuple, list)) and declared and all(isinstance(c, str) for c in declared):
+        return tuple(declared)
     return None
 
 

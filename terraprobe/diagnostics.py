@@ -105,9 +105,11 @@ def pydantic_problems(
     locator: Locator,
     prefix: Loc = (),
     model: type[pydantic.BaseModel] | None = None,
+    root_keys: Sequence[str] = (),
 ) -> list[Problem]:
     """Translate a pydantic error into problems 'key.path: expected ..., found ...'; ``model``
-    (the one validated) lets an unknown key name the keys that would have been known."""
+    (the one validated) lets an unknown key name the keys that would have been known, and
+    ``root_keys`` the keys known at ``prefix`` besides the model's (a rig's own sections)."""
     problems: list[Problem] = []
     seen: set[tuple[Loc, str]] = set()
     for err in exc.errors(include_url=False):
@@ -121,6 +123,8 @@ def pydantic_problems(
             key = loc[-1] if loc else "?"
             parent = loc[:-1]
             known = _known_keys(model_at(parent, model) if model is not None else None)
+            if not parent:
+                known += [k for k in root_keys if k not in known]
             close = difflib.get_close_matches(str(key), known, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
             message = f"unknown key {str(key)!r}{hint}; expected one of: {', '.join(known) or '(no keys)'}"

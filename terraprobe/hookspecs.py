@@ -26,7 +26,8 @@ Factory = Callable[..., Any]
 @hookspec
 def terraprobe_segmenters() -> Mapping[str, Factory]:
     """Segmenters: ``factory(params, context)`` returns an object whose
-    ``segment(frame: RGBDFrame) -> Segmentation`` labels every pixel with a class index."""
+    ``segment(frame: RGBDFrame) -> Segmentation`` labels every pixel with a class index; the
+    factory's ``classes`` (optional) are what a mission's class names are checked against."""
 
 
 @hookspec
@@ -63,4 +64,6 @@ def terraprobe_trees() -> Mapping[str, Factory]:
 @hookspec
 def terraprobe_rigs() -> Mapping[str, Factory]:
     """Rigs: ``factory(params, context)`` returns a :class:`terraprobe.rig.Rig` built for
-    ``context.mission`` (the pybullet AlienGo rig is built in as ``pybullet``)."""
+    ``context.mission`` (the pybullet AlienGo rig is built in as ``pybullet``). A rig that owns
+    mission keys (the simulated rig's ``world``) names their model as the factory's
+    ``mission_sections`` (:func:`terraprobe.components.rig_sections`)."""

@@ -1,9 +1,12 @@
 """Loading and validating mission files: every problem as ``FILE:LINE: key.path: message``.
 
 Validation runs in layers and collects every problem it can before giving up: safe YAML
-(:mod:`terraprobe.yaml_safe`), ``--set`` overrides, the schema (:mod:`terraprobe.schema`), checks
-across keys (unique patch names, everything inside the bounds), then the registry: plugin names,
-each plugin's own ``with:`` parameters, and the tree.
+(:mod:`terraprobe.yaml_safe`), ``--set`` overrides, the schema (the core's keys,
+:mod:`terraprobe.schema`, and the keys the rig owns, validated by the rig's own
+:class:`~terraprobe.schema.RigSections` model, found through the registry), checks across keys
+(the rig's: unique patch names, everything inside the bounds; the core's: semantic classes the
+segmenter labels, ``expect:`` naming the rig's patches), then the registry: plugin names, each
+plugin's own ``with:`` parameters, and the tree.
 """
 
 from __future__ import annotations
@@ -12,16 +15,16 @@ import copy
 import difflib
 import importlib.resources
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pydantic
 
-from terraprobe.components import validate_params
+from terraprobe.components import rig_sections, segmenter_classes, validate_params
 from terraprobe.diagnostics import Locator, Problem, describe, dotted, model_at, pydantic_problems
 from terraprobe.errors import MissionError
-from terraprobe.schema import Mission, Plugins
+from terraprobe.schema import Mission, Plugins, RigSections
 from terraprobe.trees import validate_tree
 from terraprobe.yaml_safe import YamlProblem, load_yaml
 
@@ -141,44 +144,113 @@ def apply_overrides(data: dict[str, Any], overrides: Iterable[str], locator: Loc
     return problems
 
 
-# --------------------------------------------------------------------------- schema errors
+# --------------------------------------------------------------------------- the rig's keys
+def _rig_ref(data: dict[str, Any]) -> tuple[str | None, dict[str, Any]]:
+    """The rig the raw mission names (``plugins.rig``; absent: the default) and its raw ``with:``;
+    (None, {}) when the reference is malformed (the schema says so)."""
+    plugins = data.get("plugins", {})
+    if not isinstance(plugins, dict):
+        return None, {}
+    if "rig" not in plugins:
+        return Plugins.model_fields["rig"].default_factory().use, {}
+    ref = plugins["rig"]
+    if not isinstance(ref, dict) or not isinstance(ref.get("use"), str):
+        return None, {}
+    params = ref.get("with", {})
+    return ref["use"], params if isinstance(params, dict) else {}
+
+
+def rig_model(data: dict[str, Any], registry: "Registry", locator: Locator) -> tuple[str | None, type[RigSections] | None, list[Problem]]:
+    """The rig ``data`` names, its :class:`RigSections` model (None: it owns no keys, or it is
+    not registered) and the problem of a rig whose declaration fails."""
+    use, params = _rig_ref(data)
+    component = registry.components["rig"].get(use) if use is not None else None
+    if component is None:
+        return use, None, []
+    try:
+        return use, rig_sections(component, params, registry), []
+    except Exception as exc:  # the plugin's fault: name it, no traceback
+        return use, None, [locator.problem(("plugins", "rig", "use"), f"plugin {component.plugin!r} ({component.distribution}): rig {use!r} failed to declare its mission keys: {type(exc).__name__}: {exc}")]
+
+
+def _validate(data: dict[str, Any], registry: "Registry", locator: Locator) -> Mission:
+    """The core's keys and the rig's, each by its own model, every problem of both collected."""
+    use, model, problems = rig_model(data, registry, locator)
+    owned = model.owned_keys() if model is not None else ()
+    mission = None
+    try:
+        mission = Mission.model_validate({k: v for k, v in data.items() if k not in owned})
+    except pydantic.ValidationError as exc:
+        found = pydantic_problems(exc, locator, (), Mission, root_keys=owned)
+        if use is not None and model is None and use not in registry.components["rig"]:
+            # a key a registered rig would own is unknown only because that rig is not there
+            found = [replace(p, message=f"{p.message} (rig {use!r}, which may own it, is not registered)")
+                     if p.path in data and p.path not in Mission.model_fields and p.message.startswith("unknown key") else p
+                     for p in found]
+        problems += found
+    sections = None
+    if model is not None:
+        try:
+            sections = model.model_validate(data)
+        except pydantic.ValidationError as exc:
+            said = {p.path for p in problems}  # a key both read (robot) is reported once
+            for p in pydantic_problems(exc, locator, (), model):
+                if p.path not in said:
+                    missing = p.message == "required key is missing"
+                    problems.append(replace(p, message=f"{p.message}: rig {use!r} needs it") if missing else p)
+        except RecursionError:
+            raise
+        except Exception as exc:  # a broken model is the plugin's fault: name it, no traceback
+            component = registry.components["rig"][use]
+            problems.append(locator.problem(("plugins", "rig", "use"), f"plugin {component.plugin!r} ({component.distribution}): rig {use!r} failed to validate its mission keys: {type(exc).__name__}: {exc}"))
+    if problems:  # in file order (the core's and the rig's keys interleave), then the --set ones
+        raise MissionError(sorted(problems, key=lambda p: (p.source != locator.source, p.line)))
+    return mission.attach_rig_sections(sections)
+
+
 # --------------------------------------------------------------------------- cross-key checks
-def cross_checks(mission: Mission, locator: Locator) -> list[Problem]:
-    """Checks that span keys: unique patch names, areas inside the bounds, known classes."""
-    problems: list[Problem] = []
-    world = mission.world
-    seen: dict[str, int] = {}
-    for i, patch in enumerate(world.patches):
-        if patch.name in seen:
-            problems.append(locator.problem(("world", "patches", i, "name"), f"duplicate patch name {patch.name!r} (first at world.patches[{seen[patch.name]}])"))
-        seen.setdefault(patch.name, i)
-        if world.outside(patch.area):
-            problems.append(locator.problem(("world", "patches", i, "area"), f"expected an area inside the bounds {world.bounds}, found one spanning {list(patch.area.bounds())}"))
-    for i, relief in enumerate(world.relief):
-        if world.outside(relief.area):
-            problems.append(locator.problem(("world", "relief", i, "area"), f"expected an area inside the bounds {world.bounds}, found one spanning {list(relief.area.bounds())}"))
-    x0, y0, x1, y1 = world.bounds
-    sx, sy = mission.robot.start[:2]
-    if not (x0 <= sx <= x1 and y0 <= sy <= y1):
-        problems.append(locator.problem(("robot", "start"), f"expected a start inside the bounds {world.bounds}, found {mission.robot.start[:2]}"))
-    gx, gy = mission.goal.position
-    if not (x0 <= gx <= x1 and y0 <= gy <= y1):
-        problems.append(locator.problem(("goal", "position"), f"expected a goal inside the bounds {world.bounds}, found {mission.goal.position}"))
+def _unknown_class(name: str, classes: Sequence[str], labeller: str) -> str:
+    close = difflib.get_close_matches(name, classes, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"unknown class {name!r}{hint}; {labeller}: {', '.join(classes) or '(none)'}"
+
+
+def mission_classes(mission: Mission, registry: "Registry") -> tuple[list[str], str]:
+    """The semantic classes the mission's segmenter labels (less ``none``) and who says so: its
+    declared ``classes``, else the built-in classes (:data:`terraprobe.types.SEMANTIC_CLASSES`)."""
     from terraprobe.types import SEMANTIC_CLASSES
 
-    classes = [c for c in SEMANTIC_CLASSES if c != "none"]
-    for name in mission.terrain.semantic_traversability:
-        if name not in classes:
-            close = difflib.get_close_matches(name, classes, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            problems.append(locator.problem(("terrain", "semantic_traversability", name), f"unknown class {name!r}{hint}; expected one of: {', '.join(classes)}"))
+    use = mission.plugins.segmenter.use
+    component = registry.components["segmenter"].get(use)
+    declared = segmenter_classes(component) if component is not None else None
+    if declared is not None:
+        return [c for c in declared if c != "none"], f"segmenter {use!r} labels"
+    return [c for c in SEMANTIC_CLASSES if c != "none"], f"expected one of the built-in classes (segmenter {use!r} declares none)"
+
+
+def cross_checks(mission: Mission, locator: Locator, registry: "Registry") -> list[Problem]:
+    """Checks that span keys: the rig's own (:meth:`RigSections.problems`), the semantic classes
+    the mission names (set in the file or by ``--set``) against the segmenter's, every
+    questionable class scored, and ``expect:`` naming patches the rig declares."""
+    problems: list[Problem] = []
+    if mission.rig_sections is not None:
+        problems += mission.rig_sections.problems(mission, locator)
+    classes, labeller = mission_classes(mission, registry)
+    if "semantic_traversability" in mission.terrain.model_fields_set:
+        for name in mission.terrain.semantic_traversability:
+            if name not in classes:
+                problems.append(locator.problem(("terrain", "semantic_traversability", name), _unknown_class(name, classes, labeller)))
+    given = "questionable" in mission.probing.model_fields_set
+    patches = mission.patch_names()
     for key in ("probed", "entered", "avoided", "collapsibility"):
         for i, name in enumerate(getattr(mission.expect, key)):
-            if name not in seen:
+            if name not in patches:
                 loc = ("expect", key, name) if key == "collapsibility" else ("expect", key, i)
-                problems.append(locator.problem(loc, f"expected a patch name ({', '.join(seen) or 'no patches'}), found {name!r}"))
+                problems.append(locator.problem(loc, f"expected a patch name ({', '.join(patches) or 'no patches'}), found {name!r}"))
     for i, name in enumerate(mission.probing.questionable):
-        if name not in mission.terrain.semantic_traversability:
+        if given and name not in classes:
+            problems.append(locator.problem(("probing", "questionable", i), _unknown_class(name, classes, labeller)))
+        elif name not in mission.terrain.semantic_traversability:
             problems.append(locator.problem(("probing", "questionable", i), f"class {name!r} has no terrain.semantic_traversability score"))
     return problems
 
@@ -218,7 +290,8 @@ def load_mission(
 ) -> LoadedMission:
     """Load, override and validate a mission; raise :class:`MissionError` with every problem.
 
-    With ``registry`` given, plugin names, plugin parameters and the tree are checked as well.
+    With ``registry`` given, plugin names, plugin parameters and the tree are checked as well
+    (see :func:`load_mission_text` for what is checked without).
     """
     path = find_mission(name_or_path)
     source = str(name_or_path) if Path(name_or_path).is_file() else str(path)
@@ -240,7 +313,11 @@ def load_mission_text(
     overrides: Sequence[str] = (),
     registry: "Registry | None" = None,
 ) -> LoadedMission:
-    """:func:`load_mission` for text already in memory; ``source`` names it in errors."""
+    """:func:`load_mission` for text already in memory; ``source`` names it in errors.
+
+    Without ``registry``, the rig's own keys and the segmenter's classes are still checked: the
+    rig and the segmenter are looked up among the installed plugins
+    (:func:`terraprobe.plugin_manager.load_registry`)."""
     try:
         doc = load_yaml(text)
     except YamlProblem as exc:
@@ -261,13 +338,14 @@ def load_mission_text(
     if data.get("terraprobe") != 1:
         found = describe(data["terraprobe"]) if "terraprobe" in data else "no terraprobe key"
         raise MissionError([locator.problem(("terraprobe",), f"expected schema version 1 (terraprobe: 1), found {found}")])
+    from terraprobe.plugin_manager import load_registry
+
+    lookup = registry if registry is not None else load_registry()
     try:
-        mission = Mission.model_validate(data)
-    except pydantic.ValidationError as exc:
-        raise MissionError(pydantic_problems(exc, locator, (), Mission)) from None
+        mission = _validate(data, lookup, locator)
     except RecursionError:
         raise MissionError([locator.problem((), "document too deeply nested; refused")]) from None
-    problems = cross_checks(mission, locator)
+    problems = cross_checks(mission, locator, lookup)
     if registry is not None:
         problems += plugin_problems(mission, registry, locator)
         problems += tree_problems(mission, registry, locator)

@@ -1,20 +1,24 @@
 """From a mission to its terrain mapper: the map's geometry and the mapper's own config
 (:class:`terraprobe.terrain.MapperConfig`).
 
-A simulated mission's world bounds make its map when that is reasonable: a fixed grid over the
-bounds at ``terrain.resolution`` when it has at most :data:`FIXED_MAP_MAX_CELLS` cells (every
-bundled and generated mission; results stay as they were). Wider worlds (the schema allows 1 km
-sides) get a growing map (:mod:`terraprobe.terrain.growth`): its first window covers the robot's
-start, it grows and rolls with what the camera sees, and it never reaches beyond the bounds,
-because for the simulated rig nothing exists there. A map for a real robot, with no world, is
-:func:`growing_mapper` with no bounds.
+The map's extent comes from the rig (:meth:`terraprobe.schema.Mission.map_bounds`: the simulated
+rig's world bounds), never from a simulator import. Bounds make the map when that is reasonable:
+a fixed grid over them at ``terrain.resolution`` when it has at most :data:`FIXED_MAP_MAX_CELLS`
+cells (every bundled and generated mission). Wider worlds (the simulated rig allows 1 km sides)
+get a growing map (:mod:`terraprobe.terrain.growth`): its first window covers the robot's start,
+it grows and rolls with what the camera sees, and it never reaches beyond the bounds, because for
+the simulated rig nothing exists there. A mission without bounds (a real robot) gets a growing
+map with no bounds, its lattice anchored at the start: the dense window the mapper works on is
+capped at :data:`terraprobe.terrain.growth.MAX_WINDOW_CELLS` cells a side (25.6 m at 0.05 m) and
+rolls beyond that, and what it leaves behind is archived by tile, so memory grows with the area
+seen, not with the distance walked.
 """
 
 from __future__ import annotations
 
 from types import MappingProxyType
 
-from terraprobe.schema import Mission
+from terraprobe.schema import Bounds, Mission
 from terraprobe.terrain.config import GeometryWeights, MapperConfig
 from terraprobe.terrain.grid import GridGeometry
 from terraprobe.terrain.growth import MapGrowth
@@ -53,10 +57,16 @@ def growing_mapper(start_xy: tuple[float, float], resolution: float, config: Map
     return TerrainMapper(growth.initial(tuple(start_xy)), config, growth=growth)
 
 
-def mapper_for(mission: Mission) -> TerrainMapper:
-    """The mission's mapper at ``mission.terrain.resolution`` (m): fixed over
-    ``mission.world.bounds`` when that grid is small enough, else growing within them."""
-    bounds = tuple(mission.world.bounds)
+def mapper_for(mission: Mission, bounds: Bounds | None = None) -> TerrainMapper:
+    """The mission's mapper at ``mission.terrain.resolution`` (m) over ``bounds`` (xmin, ymin,
+    xmax, ymax; m; default: the rig's :meth:`~terraprobe.schema.Mission.map_bounds`): fixed when
+    that grid is small enough, else growing within them; with no bounds at all, growing from the
+    start without bounds (module docstring)."""
+    if bounds is None:
+        bounds = mission.map_bounds()
+    if bounds is None:
+        return growing_mapper(tuple(mission.robot.start[:2]), mission.terrain.resolution, mapper_config(mission))
+    bounds = tuple(bounds)
     geometry = GridGeometry.from_bounds(bounds, mission.terrain.resolution)
     if geometry.shape[0] * geometry.shape[1] <= FIXED_MAP_MAX_CELLS:
         return TerrainMapper(geometry, mapper_config(mission))

@@ -60,7 +60,12 @@ class PluginContext:
 
 
 class Segmenter(ABC):
-    """Labels every pixel of a frame with a class index into ``classes``."""
+    """Labels every pixel of a frame with a class index into ``classes``.
+
+    ``classes`` (index 0 the "no class" ``none``) set on the factory (the class) as well lets
+    the loader check a mission's class names (``terrain.semantic_traversability``,
+    ``probing.questionable``) against it; a factory without it is checked against
+    :data:`terraprobe.types.SEMANTIC_CLASSES`."""
 
     classes: tuple[str, ...]
 

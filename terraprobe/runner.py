@@ -31,6 +31,7 @@ from terraprobe.plugin_manager import Registry
 from terraprobe.plugins_api import PluginContext
 from terraprobe.report import Outcome, Report, write_report
 from terraprobe.rig import ArmPhase
+from terraprobe.schema import Mission
 from terraprobe.errors import PluginError
 from terraprobe.services import PLUGIN_CALL_TIMEOUT_S, MissionServices
 from terraprobe.trees import build_tree
@@ -46,6 +47,8 @@ ODOMETRY_JUMP_SLACK_M = 0.05
 FINAL_MAP_MAX_CELLS = 1_000_000
 #: Cells along the longer side of the all-unknown map.png a run without a mapper writes.
 NO_MAP_MAX_SIDE_CELLS = 1000
+#: m round the start and the goal in the picture of a run with no map and no map bounds.
+NO_MAP_MARGIN_M = 2.0
 #: Numbers the runners of this process: each takes its own blackboard namespace from it.
 _RUNNER_IDS = itertools.count(1)
 #: A tick (the tree's and the rig's step) that takes longer than this is hung (s, wall clock);
@@ -507,6 +510,17 @@ class MissionRunner:
             self.rig.close()
 
 
+def _no_map_bounds(mission: Mission) -> tuple[float, float, float, float]:
+    """The extent (m) of the picture of a run that has no map: the rig's map bounds, else (a
+    real robot) the box round the start and the goal, NO_MAP_MARGIN_M wider on every side."""
+    bounds = mission.map_bounds()
+    if bounds is not None:
+        return tuple(bounds)
+    (sx, sy), (gx, gy) = mission.robot.start[:2], mission.goal.position
+    m = NO_MAP_MARGIN_M
+    return (min(sx, gx) - m, min(sy, gy) - m, max(sx, gx) + m, max(sy, gy) + m)
+
+
 def write_outputs(out_dir: Path, report: dict[str, Any], runner: MissionRunner | None) -> None:
     """report.json and map.png, whatever state the run is in; map.yaml + map.pgm (Nav2's
     map_server) when there is a map."""
@@ -532,7 +546,7 @@ def write_outputs(out_dir: Path, report: dict[str, Any], runner: MissionRunner |
                 title=f"{report['mission']}: {report['outcome']}",
             )
         else:
-            bounds = tuple(runner.mission.world.bounds) if runner is not None else (0.0, 0.0, 1.0, 1.0)
+            bounds = _no_map_bounds(runner.mission) if runner is not None else (0.0, 0.0, 1.0, 1.0)
             # 0.1 m cells, coarser for a world wider than 100 m: at most 1000 cells a side
             res = max(0.1, max(bounds[2] - bounds[0], bounds[3] - bounds[1]) / NO_MAP_MAX_SIDE_CELLS)
             grid = GridMap(GridGeometry.from_bounds(bounds, res))

@@ -1,168 +1,46 @@
-"""The mission file schema (DESIGN section 4, a contract), as pydantic models.
+"""The mission file schema (DESIGN section 4, a contract): the core's keys, as pydantic models.
+
+The core mission is what every rig shares: the goal, the plugins, the terrain and probing
+parameters, the tree, the limits and the expectations, plus the robot's start and top speed. A
+rig may own more keys: the simulated rig's ``world`` and ``materials`` (its ground truth) and the
+value of ``robot.model``. It declares them as a :class:`RigSections` model, which the loader finds
+through the plugin registry (``mission_sections`` on the rig's factory) and validates with the
+same ``FILE:LINE`` errors; the validated sections travel with the mission
+(:attr:`Mission.rig_sections`). A mission for a real robot has no such keys.
 
 Every model forbids unknown keys and validates strictly (YAML ``"3"`` is not the number 3). The
 defaults are the paper's values: 0.05 m cells, plants 0.8, water 0.3, F_hard = 100 N, 5 Hz.
-Plugin ``with:`` parameters and inline trees are checked afterwards against the registry
-(:mod:`terraprobe.loader`), because only the plugins know their own parameters.
+Plugin ``with:`` parameters, semantic class names (the segmenter's) and inline trees are checked
+afterwards against the registry (:mod:`terraprobe.loader`), because only the plugins know them.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator
 
-Material = Literal["hard", "soft", "collapsible", "pit"]
-Cover = Literal["none", "plants", "water"]
+if TYPE_CHECKING:
+    from terraprobe.diagnostics import Locator, Problem
+
 Name = Annotated[str, Field(pattern=r"^[a-z0-9][a-z0-9-]*$", max_length=64)]
+#: A name of a ground-truth region (a simulated patch): what ``expect:`` and reports refer to.
 PatchName = Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_-]*$", max_length=64)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
+#: m, map frame.
 Coordinate = Annotated[float, Field(allow_inf_nan=False, ge=-10_000, le=10_000)]
+#: (xmin, ymin, xmax, ymax), m, map frame.
+Bounds = tuple[float, float, float, float]
 
 
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, populate_by_name=True)
 
 
-class Area(Strict):
-    """Exactly one of ``box: [xmin, ymin, xmax, ymax]``, ``circle: [cx, cy, r]`` or
-    ``polygon: [[x, y], ...]`` (m, map frame)."""
-
-    box: Annotated[list[Coordinate], Field(min_length=4, max_length=4)] | None = None
-    circle: Annotated[list[Coordinate], Field(min_length=3, max_length=3)] | None = None
-    polygon: (
-        Annotated[
-            list[Annotated[list[Coordinate], Field(min_length=2, max_length=2)]],
-            Field(min_length=3, max_length=1000),
-        ]
-        | None
-    ) = None
-
-    @model_validator(mode="after")
-    def _one_shape(self) -> "Area":
-        given = [k for k in ("box", "circle", "polygon") if getattr(self, k) is not None]
-        if len(given) != 1:
-            raise ValueError(f"expected exactly one of box, circle, polygon; found {given or 'none'}")
-        if self.box is not None and not (self.box[0] < self.box[2] and self.box[1] < self.box[3]):
-            raise ValueError("box must be [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax")
-        if self.circle is not None and not self.circle[2] > 0:
-            raise ValueError("circle radius must be > 0")
-        if self.polygon is not None and abs(_polygon_area(np.asarray(self.polygon))) < 1e-9:
-            raise ValueError("polygon has zero area")
-        return self
-
-    def bounds(self) -> tuple[float, float, float, float]:
-        """Axis-aligned bounds (xmin, ymin, xmax, ymax) in m."""
-        if self.box is not None:
-            return tuple(self.box)  # type: ignore[return-value]
-        if self.circle is not None:
-            cx, cy, r = self.circle
-            return (cx - r, cy - r, cx + r, cy + r)
-        pts = np.asarray(self.polygon)
-        return (float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()), float(pts[:, 1].max()))
-
-    def contains(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
-        """Vectorised point-in-area test over arrays of x, y (m); boundaries count as inside."""
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float)
-        if self.box is not None:
-            x0, y0, x1, y1 = self.box
-            return (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
-        if self.circle is not None:
-            cx, cy, r = self.circle
-            return (x - cx) ** 2 + (y - cy) ** 2 <= r * r
-        pts = np.asarray(self.polygon, dtype=float)
-        inside = np.zeros(np.broadcast(x, y).shape, dtype=bool)
-        xj, yj = pts[-1]
-        for xi, yi in pts:  # even-odd rule, vectorised over the query points
-            crosses = ((yi > y) != (yj > y)) & (x < (xj - xi) * (y - yi) / ((yj - yi) or 1e-300) + xi)
-            inside ^= crosses
-            xj, yj = xi, yi
-        return inside
-
-
-def _polygon_area(pts: np.ndarray) -> float:
-    x, y = pts[:, 0], pts[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
-
-
-class Patch(Strict):
-    """A region of ground: what the camera sees (``cover``) and what a probe finds (``ground``)."""
-
-    name: PatchName
-    area: Area
-    cover: Cover = "none"
-    ground: Material = "hard"
-    depth: Annotated[float, Field(gt=0, le=5, allow_inf_nan=False)] | None = None  # m
-
-    @model_validator(mode="after")
-    def _depth(self) -> "Patch":
-        if self.depth is not None and not (self.ground == "pit" or self.cover == "water"):
-            raise ValueError("depth applies only to pits and water")
-        return self
-
-
-class Relief(Strict):
-    """Geometry the depth camera sees: a ``ramp`` rising ``rise`` m along ``axis``, a field of
-    ``rocks`` up to ``height`` m, or a ``block`` of ``height`` m."""
-
-    area: Area
-    kind: Literal["ramp", "rocks", "block"]
-    rise: Annotated[float, Field(gt=0, le=3, allow_inf_nan=False)] | None = None
-    axis: Literal["x", "y", "-x", "-y"] = "x"
-    height: Annotated[float, Field(gt=0, le=3, allow_inf_nan=False)] | None = None
-    #: Visual only: RGB in [0, 1]; lets a scene hold distractors (green rocks, blue blocks).
-    color: Annotated[list[Annotated[float, Field(ge=0, le=1)]], Field(min_length=3, max_length=3)] | None = None
-
-    @model_validator(mode="after")
-    def _params(self) -> "Relief":
-        if self.kind == "ramp" and self.rise is None:
-            raise ValueError("a ramp needs rise (m)")
-        if self.kind in ("rocks", "block") and self.height is None:
-            raise ValueError(f"{self.kind} needs height (m)")
-        if self.kind == "ramp" and self.area.box is None:
-            raise ValueError("a ramp's area must be a box")
-        return self
-
-
-class World(Strict):
-    """The simulated world: bounds (m), the ground everywhere else, patches and relief."""
-
-    bounds: Annotated[list[Coordinate], Field(min_length=4, max_length=4)]
-    ground: Material = "hard"
-    patches: Annotated[list[Patch], Field(max_length=500)] = Field(default_factory=list)
-    relief: Annotated[list[Relief], Field(max_length=500)] = Field(default_factory=list)
-
-    @field_validator("bounds")
-    @classmethod
-    def _consistent(cls, bounds: list[float]) -> list[float]:
-        # a field validator, so the error names world.bounds (and its line), not world
-        x0, y0, x1, y1 = bounds
-        if not (x0 < x1 and y0 < y1):
-            raise ValueError("bounds must be [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax")
-        if (x1 - x0) > 1000 or (y1 - y0) > 1000:
-            raise ValueError("bounds larger than 1000 m x 1000 m")
-        return bounds
-
-    def outside(self, area: Area) -> bool:
-        """Whether ``area`` reaches outside the bounds."""
-        ax0, ay0, ax1, ay1 = area.bounds()
-        x0, y0, x1, y1 = self.bounds
-        eps = 1e-9
-        return ax0 < x0 - eps or ay0 < y0 - eps or ax1 > x1 + eps or ay1 > y1 + eps
-
-
-class MaterialParams(Strict):
-    """A ground material: contact stiffness (N/m), damping (N s/m), bearing capacity (N)."""
-
-    stiffness: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
-    damping: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
-    capacity: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None = None
-
-
 class Robot(Strict):
-    model: Literal["aliengo"] = "aliengo"
+    """The robot: its model (which ones a rig accepts is the rig's to check), start and speed."""
+
+    model: Annotated[str, Field(min_length=1, max_length=64)] | None = None
     start: Annotated[list[Coordinate], Field(min_length=3, max_length=3)] = Field(
         default_factory=lambda: [0.0, 0.0, 0.0]
     )  # x (m), y (m), yaw (rad)
@@ -211,6 +89,7 @@ class Geometry(Strict):
 class Terrain(Strict):
     resolution: Annotated[float, Field(ge=0.01, le=1.0, allow_inf_nan=False)] = 0.05  # m
     local_size: Annotated[float, Field(gt=0.5, le=50, allow_inf_nan=False)] = 4.0  # m
+    #: class -> traversability in [0, 1] (paper 4.1); class names are the segmenter's
     semantic_traversability: dict[str, Unit] = Field(default_factory=lambda: {"plants": 0.8, "water": 0.3})
     geometry: Geometry = Field(default_factory=Geometry)
     lethal_below: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.2
@@ -218,7 +97,8 @@ class Terrain(Strict):
 
 class Probing(Strict):
     f_hard: Annotated[float, Field(gt=0, le=1000, allow_inf_nan=False)] = 100.0  # N (paper 6)
-    questionable: list[Literal["plants", "water"]] = Field(default_factory=lambda: ["plants", "water"])
+    #: classes probed before they are trusted; class names are the segmenter's
+    questionable: list[str] = Field(default_factory=lambda: ["plants", "water"])
     reach: Annotated[list[Annotated[float, Field(gt=0, le=3, allow_inf_nan=False)]], Field(min_length=2, max_length=2)] = (
         Field(default_factory=lambda: [0.4, 0.7])
     )  # m; the reference rig presses F_hard without tipping out to about 0.7 m
@@ -275,14 +155,12 @@ class Expect(Strict):
 
 
 class Mission(Strict):
-    """A whole mission file."""
+    """A whole mission file, less the keys its rig owns (those are :attr:`rig_sections`)."""
 
     terraprobe: Literal[1]
     name: Name
     description: str = ""
     seed: Annotated[int, Field(ge=0, le=2**32 - 1)] = 0
-    world: World
-    materials: dict[Material, MaterialParams] = Field(default_factory=dict)
     robot: Robot = Field(default_factory=Robot)
     goal: Goal
     plugins: Plugins = Field(default_factory=Plugins)
@@ -292,6 +170,61 @@ class Mission(Strict):
     limits: Limits = Field(default_factory=Limits)
     expect: Expect = Field(default_factory=Expect)
 
+    _rig_sections: "RigSections | None" = PrivateAttr(default=None)
+
     def plugin(self, kind: str) -> PluginRef:
         """The ``plugins.<kind>`` reference."""
         return getattr(self.plugins, kind)
+
+    @property
+    def rig_sections(self) -> "RigSections | None":
+        """The rig's own keys, validated by the rig's model; None for a rig that owns none."""
+        return self._rig_sections
+
+    def attach_rig_sections(self, sections: "RigSections | None") -> "Mission":
+        """Set :attr:`rig_sections` (the loader does, once the rig's model has validated them);
+        returns the mission itself."""
+        self._rig_sections = sections
+        return self
+
+    def map_bounds(self) -> Bounds | None:
+        """The extent (xmin, ymin, xmax, ymax; m) beyond which the rig knows nothing exists,
+        for the terrain map; None (a real robot): the map grows with what is seen."""
+        return None if self._rig_sections is None else self._rig_sections.map_bounds()
+
+    def patch_names(self) -> list[str]:
+        """The ground-truth region names the rig declares (``expect:`` refers to them)."""
+        return [] if self._rig_sections is None else list(self._rig_sections.patch_names())
+
+
+class RigSections(BaseModel):
+    """Base of a rig's own mission keys (plugin API): subclass it with one field per key.
+
+    The model is validated against the whole mission mapping and ignores the keys it does not
+    declare. A field the core does not have (the simulated rig's ``world``, ``materials``) is a
+    top-level key the rig owns: the core leaves it to this model. A field the core has too
+    (``robot``) reads that mapping as well, to check what the core leaves open (``robot.model``).
+    A rig's factory names its model as ``mission_sections`` (see
+    :func:`terraprobe.components.rig_sections`).
+    """
+
+    model_config = ConfigDict(extra="ignore", strict=True, populate_by_name=True)
+
+    @classmethod
+    def owned_keys(cls) -> tuple[str, ...]:
+        """The top-level keys this rig owns: its fields that are not the core's."""
+        core = {f.alias or n for n, f in Mission.model_fields.items()}
+        return tuple(k for k in (f.alias or n for n, f in cls.model_fields.items()) if k not in core)
+
+    def map_bounds(self) -> Bounds | None:
+        """The map's extent (xmin, ymin, xmax, ymax; m), or None: it grows with what is seen."""
+        return None
+
+    def patch_names(self) -> list[str]:
+        """Names of the ground-truth regions reports and ``expect:`` may refer to."""
+        return []
+
+    def problems(self, mission: Mission, locator: "Locator") -> list["Problem"]:
+        """Checks across this rig's keys and the core's (an area inside the world, the start
+        inside its bounds), located by ``locator``; empty when there are none."""
+        return []

@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import dataclasses
 from collections import deque
-from typing import Any, ClassVar, Literal
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -34,6 +35,10 @@ from terraprobe.errors import PluginError
 from terraprobe.plugins_api import PluginContext, as_params
 from terraprobe.rig import ArmStatus, GroundTruth, RigWrapper
 from terraprobe.types import Pose2D, RGBDFrame, RobotState
+
+if TYPE_CHECKING:
+    from terraprobe.plugin_manager import Registry
+    from terraprobe.schema import RigSections
 
 RigFaultKind = Literal["frame_missing", "frame_stale", "frame_frozen", "depth_nan", "depth_zero", "odom_jump", "odom_drift"]
 DEFAULT_VALUES = {"frame_stale": 2.0, "odom_jump": 0.5, "odom_drift": 0.02}
@@ -80,6 +85,22 @@ class FaultyRig(RigWrapper):
     """A rig whose camera and odometry lie as configured (module docstring)."""
 
     Params: ClassVar[type[BaseModel]] = FaultyRigParams
+
+    @classmethod
+    def mission_sections(cls, params: Mapping[str, Any], registry: "Registry") -> "type[RigSections] | None":
+        """The wrapped rig's mission keys (a faulty rig runs in the world of the rig it wraps):
+        ``params`` is the raw ``with:`` mapping; None when the wrapped rig owns none or is unknown."""
+        from terraprobe.components import rig_sections
+
+        wraps = params.get("wraps", {})
+        if not isinstance(wraps, Mapping):
+            return None
+        use = wraps.get("use", WrappedRig.model_fields["use"].default)
+        inner = registry.components["rig"].get(use) if isinstance(use, str) else None
+        if inner is None:
+            return None
+        inner_params = wraps.get("with", {})
+        return rig_sections(inner, inner_params if isinstance(inner_params, Mapping) else {}, registry)
 
     def __init__(self, params: FaultyRigParams | dict | None = None, context: PluginContext | None = None):
         from terraprobe.components import create

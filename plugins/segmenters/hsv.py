@@ -89,6 +89,8 @@ class HsvSegmenter(Segmenter):
 
     name = "hsv"
     Params = HsvParams
+    #: The classes it labels (what a mission's semantic class names are checked against).
+    classes = SEMANTIC_CLASSES
 
     def __init__(self, params: "HsvParams | dict | None" = None, context: Any = None):
         try:

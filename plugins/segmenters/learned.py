@@ -86,6 +86,8 @@ class LearnedSegmenter(Segmenter):
 
     name = "learned"
     Params = LearnedParams
+    #: The classes it labels (what a mission's semantic class names are checked against).
+    classes = SEMANTIC_CLASSES
 
     @classmethod
     def train(cls, out: str, **options: Any) -> dict[str, Any]:

@@ -20,6 +20,8 @@ class OracleSegmenter(Segmenter):
     """
 
     name = "oracle"
+    #: The classes it labels (what a mission's semantic class names are checked against).
+    classes = SEMANTIC_CLASSES
 
     class Params(BaseModel):
         """The oracle takes no parameters."""

@@ -132,12 +132,13 @@ def _colour(rng: np.random.Generator, kind: str) -> list[float]:
 
 
 def random_scene_mission(rng: np.random.Generator, name: str = "segmenter-scene") -> Any:
-    """A random :class:`terraprobe.schema.Mission` for rendering training / evaluation frames.
+    """A random mission for the simulated rig (:func:`terraprobe.sim.mission_schema.sim_mission`)
+    for rendering training / evaluation frames.
 
     1-3 plant patches, 1-2 water patches, and 1-4 relief distractors (green rocks, green blocks,
     blue blocks, grey rocks, a ramp) spread over a 10 m x 8 m world.
     """
-    from terraprobe.schema import Mission
+    from terraprobe.sim.mission_schema import sim_mission
 
     patches = []
     for i in range(int(rng.integers(1, 4))):
@@ -172,7 +173,7 @@ def random_scene_mission(rng: np.random.Generator, name: str = "segmenter-scene"
         # that ground carrying the probe might not carry a foot (irrelevant to pictures)
         "probing": {"f_hard": 200.0},
     }
-    return Mission.model_validate(doc, strict=False)
+    return sim_mission(doc, strict=False)
 
 
 def _rig_factory() -> Callable[[Any], Any] | None:
@@ -227,8 +228,13 @@ def _random_view(rng: np.random.Generator, mission: Any = None) -> tuple[list[fl
     world; the eye stands 1.2-4.5 m away in a random direction, 0.35-1.2 m high (robot-mounted
     to raised viewpoints), inside the world.
     """
-    x0, y0, x1, y1 = (mission.world.bounds if mission is not None else (-1.0, -SCENE_Y, SCENE_X, SCENE_Y))
-    items = [] if mission is None else [p.area for p in mission.world.patches] + [r.area for r in mission.world.relief]
+    world = None
+    if mission is not None:
+        from terraprobe.sim.mission_schema import sim_world
+
+        world = sim_world(mission)
+    x0, y0, x1, y1 = (world.bounds if world is not None else (-1.0, -SCENE_Y, SCENE_X, SCENE_Y))
+    items = [] if world is None else [p.area for p in world.patches] + [r.area for r in world.relief]
     if items and rng.random() < 0.75:
         ax0, ay0, ax1, ay1 = items[int(rng.integers(len(items)))].bounds()
         tx = float(rng.uniform(ax0, ax1))

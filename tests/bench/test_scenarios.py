@@ -10,7 +10,7 @@ import pytest
 from terraprobe.benchmarks import scenarios as S
 from terraprobe.loader import load_mission
 from terraprobe.plugin_manager import load_registry
-from terraprobe.schema import World
+from terraprobe.sim.mission_schema import World
 
 
 def test_same_seed_same_files_byte_for_byte(tmp_path):

@@ -26,13 +26,13 @@ POINT = (2.0, 1.0)
 def _approach(robot_xy, stand):
     py_trees.blackboard.Blackboard.clear()
     mission = Mission.model_validate({
-        "terraprobe": 1, "name": "approach", "world": {"bounds": [0.0, 0.0, 4.0, 2.0]},
+        "terraprobe": 1, "name": "approach",
         "goal": {"position": [3.5, 1.0]}, "probing": {"reach": [0.4, 0.7]},
     })
     geo = GridGeometry.from_bounds((0.0, 0.0, 4.0, 2.0), RES)
     z = np.zeros(geo.shape, dtype=bool)
     rig = StandInRig(robot_xy)
-    services = HandMadeMap(mission=mission, rig=rig, mapper=mapper_for(mission), segmenter=None,
+    services = HandMadeMap(mission=mission, rig=rig, mapper=mapper_for(mission, (0.0, 0.0, 4.0, 2.0)), segmenter=None,
                            path_planner=DijkstraPlanner(), probe_planner=None, force_sensor=None)
     services.cm = Costmap(geo, np.ones(geo.shape, dtype=np.float32), z, z.copy(), z.copy())
     context = PluginContext(mission=mission, services=services)

@@ -42,8 +42,7 @@ def down_frame(x: float, y: float, height: float = 1.0) -> RGBDFrame:
 
 
 def test_services_follow_a_growing_map():
-    mission = Mission.model_validate({"terraprobe": 1, "name": "grow", "world": {"bounds": [-500.0, -500.0, 500.0, 500.0]},
-                                      "goal": {"position": [10.0, 0.0]}})
+    mission = Mission.model_validate({"terraprobe": 1, "name": "grow", "goal": {"position": [10.0, 0.0]}})
     mapper = growing_mapper((0.0, 0.0), 0.05)  # lattice from (0, 0): the first window is x, y in [-9.6, 9.6) m
     assert mapper.geometry.origin == pytest.approx((-9.6, -9.6)) and mapper.geometry.shape == (384, 384)
     s = MissionServices(mission=mission, rig=StandingRig(), mapper=mapper, segmenter=None, path_planner=None,

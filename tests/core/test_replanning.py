@@ -34,14 +34,14 @@ class CountingDijkstra(DijkstraPlanner):
 def setup():
     py_trees.blackboard.Blackboard.clear()
     mission = Mission.model_validate({
-        "terraprobe": 1, "name": "replan", "world": {"bounds": [0.0, 0.0, 4.0, 2.0]},
+        "terraprobe": 1, "name": "replan",
         "goal": {"position": [3.5, 1.0]},
     })
     geo = GridGeometry.from_bounds((0.0, 0.0, 4.0, 2.0), RES)
     z = np.zeros(geo.shape, dtype=bool)
     rig = StandInRig()
     planner = CountingDijkstra()
-    services = HandMadeMap(mission=mission, rig=rig, mapper=mapper_for(mission), segmenter=None,
+    services = HandMadeMap(mission=mission, rig=rig, mapper=mapper_for(mission, (0.0, 0.0, 4.0, 2.0)), segmenter=None,
                            path_planner=planner, probe_planner=None, force_sensor=None)
     services.cm = Costmap(geo, np.ones(geo.shape, dtype=np.float32), z, z.copy(), z.copy())
     registry = load_registry(autoload=False)

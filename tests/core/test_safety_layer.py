@@ -42,10 +42,10 @@ def centre(i: int, j: int) -> np.ndarray:
 def _seen_flat_services(**mission_keys) -> MissionServices:
     """Services over the 2 m x 2 m map, every cell observed and traversable, none stood on."""
     mission = Mission.model_validate({
-        "terraprobe": 1, "name": "safety", "world": {"bounds": [0.0, 0.0, 2.0, 2.0]},
+        "terraprobe": 1, "name": "safety",
         "goal": {"position": [1.5, 1.5]}, **mission_keys,
     })
-    mapper = mapper_for(mission)
+    mapper = mapper_for(mission, (0.0, 0.0, 2.0, 2.0))
     mapper.observed[...] = True
     mapper.map["traversability"][...] = 1.0
     s = MissionServices(mission=mission, rig=StandingRig(), mapper=mapper, segmenter=None,

@@ -67,8 +67,8 @@ coord = st.floats(0.2, SIZE - 0.2, allow_nan=False)
        start=st.tuples(coord, coord, st.floats(-math.pi, math.pi)), path=st.lists(st.tuples(coord, coord), min_size=2, max_size=4))
 def test_no_step_lands_on_ground_the_rule_forbids(unseen, lethal, region, start, path):
     mission = Mission.model_validate({
-        "terraprobe": 1, "name": "gate", "world": {"bounds": [0.0, 0.0, SIZE, SIZE]}, "goal": {"position": [1.5, 1.5]}})
-    mapper = mapper_for(mission)
+        "terraprobe": 1, "name": "gate", "goal": {"position": [1.5, 1.5]}})
+    mapper = mapper_for(mission, (0.0, 0.0, SIZE, SIZE))
     mapper.observed[...] = True
     mapper.map["traversability"][...] = 1.0
     for i, j, w, h in unseen:

@@ -1,7 +1,9 @@
 """Shared fixtures for the mission-file tests: a valid base mission and a registry of fakes.
 
 The registry is built here, not loaded from the installed plugins, so these tests depend only on
-the loader, the schema and the tree syntax; every name the base mission uses is registered.
+the loader, the schema, the simulated rig's mission keys and the tree syntax; every name the base
+mission uses is registered. Its rig ``pybullet`` is the real factory class (which imports no
+pybullet): it owns the mission's ``world``, ``materials`` and ``robot.model``.
 """
 
 
@@ -12,6 +14,8 @@ import pytest
 from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.plugin_manager import Component, Registry
+from terraprobe.sim.plugin import PybulletRigFactory
+from terraprobe.types import SEMANTIC_CLASSES
 
 #: A valid mission that uses every section; the malformed cases are small edits of it, and
 #: their expected line numbers refer to the lines below (line 1 is ``terraprobe: 1``).
@@ -93,7 +97,9 @@ class FakeSensor:
 
 
 class FakeSegmenter:
-    """A segmenter with one parameter (``threshold`` in [0, 1])."""
+    """A segmenter with one parameter (``threshold`` in [0, 1]) that labels the built-in classes."""
+
+    classes = SEMANTIC_CLASSES
 
     class Params(_Strict):
         threshold: Annotated[float, Field(ge=0, le=1)] = 0.5
@@ -133,7 +139,7 @@ def make_registry() -> Registry:
         "path_planner": {"dijkstra": _plain},
         "probe_planner": {"nearest": _plain},
         "force_sensor": {"sim": FakeSensor},
-        "rig": {"pybullet": _plain},
+        "rig": {"pybullet": PybulletRigFactory},
         "behaviour": {"look": _plain, "probe": FakeProbe, "walk_to_goal": _plain},
         "tree": {"default": _default_tree, "broken": _broken_tree},
     }

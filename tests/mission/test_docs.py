@@ -12,6 +12,7 @@ from terraprobe import cli
 from terraprobe.diagnostics import model_at
 from terraprobe.loader import load_mission_text
 from terraprobe.schema import Mission
+from terraprobe.sim.mission_schema import SimSections, sim_mission
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "missions.md"
 
@@ -33,9 +34,11 @@ def test_complete_example_is_valid(doc):
     assert len(missions) == 1
     mission = load_mission_text(missions[0], "docs/missions.md").mission
     # the example spells out the defaults: they must be the schema's
-    defaults = Mission.model_validate({"terraprobe": 1, "name": "x", "world": {"bounds": [0, 0, 1, 1]}, "goal": {"position": [0, 0]}})
-    for section in ("terrain", "probing", "limits", "robot"):
+    defaults = sim_mission({"terraprobe": 1, "name": "x", "world": {"bounds": [0, 0, 1, 1]}, "goal": {"position": [0, 0]}})
+    for section in ("terrain", "probing", "limits"):
         assert getattr(mission, section) == getattr(defaults, section), section
+    assert (mission.robot.start, mission.robot.speed) == (defaults.robot.start, defaults.robot.speed)
+    assert mission.rig_sections.robot == defaults.rig_sections.robot  # robot.model: the rig's default
     assert mission.goal.tolerance == defaults.goal.tolerance
     for kind in ("segmenter", "path_planner", "probe_planner", "force_sensor", "rig"):
         assert mission.plugin(kind).use == defaults.plugin(kind).use, kind
@@ -64,7 +67,7 @@ def test_every_schema_key_is_documented(doc):
     # keys of list items (patches, relief, areas, materials) are documented by their last part;
     # plugins.<kind>.use / .with in the plugins section's text
     missing = {
-        k for k in _model_keys(Mission)
+        k for k in _model_keys(Mission) | _model_keys(SimSections)
         if k not in documented and k.rsplit(".", 1)[-1] not in documented and not k.endswith((".use", ".with"))
     }
     assert missing <= sections, missing

@@ -13,6 +13,7 @@ from terraprobe.loader import load_mission
 from terraprobe.plugin_manager import load_registry
 from terraprobe.rig import ArmPhase
 from terraprobe.runner import MissionRunner
+from terraprobe.sim.mission_schema import sim_world
 
 
 @dataclass
@@ -42,7 +43,7 @@ class Run:
 
 def _patch_masks(mission, geometry):
     xs, ys = geometry.cell_centres()
-    return {p.name: p.area.contains(xs, ys) for p in mission.world.patches}
+    return {p.name: p.area.contains(xs, ys) for p in sim_world(mission).patches}
 
 
 def run_mission(name: str, out_dir: Path, overrides=(), record: bool = False, max_ticks: int = 5000) -> Run:

@@ -8,6 +8,7 @@ import pytest
 
 from terraprobe.expectations import unmet_expectations
 from terraprobe.rig import ArmPhase
+from terraprobe.sim.mission_schema import sim_world
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
@@ -57,7 +58,7 @@ def test_real_world_scenario_crosses_hard_plants_and_avoids_soft_ones(mission_ru
     assert "plants-on-hard-ground" in run.report["regions_entered"]
     assert "plants-on-soft-soil" not in run.report["regions_entered"]
     # the first patch is entered only after it was probed
-    patch = next(p for p in run.mission.world.patches if p.name == "plants-on-hard-ground")
+    patch = next(p for p in sim_world(run.mission).patches if p.name == "plants-on-hard-ground")
     entered = run.first(lambda s: bool(patch.area.contains(*s.xy)))
     assert entered is not None and entered.probes >= 1
     assert run.report["outcome"] == "reached"

@@ -26,10 +26,16 @@ tree: TREE
 
 
 def _registry() -> Registry:
+    """Fakes, but for the rig: the real pybullet factory class (no pybullet import), whose
+    mission keys (``world``) BASE writes."""
+    from terraprobe.sim.plugin import PybulletRigFactory
+
     registry = Registry()
     for kind, name in [("segmenter", "hsv"), ("path_planner", "dijkstra"), ("probe_planner", "nearest"),
                        ("force_sensor", "sim"), ("rig", "pybullet"), ("behaviour", "look"), ("tree", "default")]:
         factory = (lambda p, c: {"sequence": "d", "children": ["look"]}) if kind == "tree" else (lambda *a: object())
+        if kind == "rig":
+            factory = PybulletRigFactory
         registry.components[kind][name] = Component(kind, name, factory, "fake", "fake-dist")
     return registry
 

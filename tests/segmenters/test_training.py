@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from terraprobe.plugins.segmenters import training as st
+from terraprobe.sim.mission_schema import sim_world
 from terraprobe.types import Segmentation
 
 from .conftest import down_looking_frame
@@ -60,9 +61,9 @@ def test_evaluate_needs_truth():
 def test_random_scene_mission_is_valid_and_varied():
     rng = np.random.default_rng(3)
     missions = [st.random_scene_mission(rng) for _ in range(10)]
-    covers = {p.cover for m in missions for p in m.world.patches}
+    covers = {p.cover for m in missions for p in sim_world(m).patches}
     assert {"plants", "water"} <= covers
-    colours = [r.color for m in missions for r in m.world.relief]
+    colours = [r.color for m in missions for r in sim_world(m).relief]
     assert colours and all(c is not None for c in colours)
     assert any(c[1] > c[0] and c[1] > c[2] for c in colours)  # a green distractor
     assert any(c[2] > c[0] and c[2] > c[1] for c in colours)  # a blue distractor

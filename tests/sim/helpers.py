@@ -8,10 +8,11 @@ import numpy as np
 
 from terraprobe.plugins_api import PluginContext
 from terraprobe.schema import Mission
+from terraprobe.sim.mission_schema import sim_mission
 
 
 def mission(patches=(), relief=(), bounds=(-1.0, -2.5, 6.0, 2.5), ground="hard", seed=0, **extra) -> Mission:
-    return Mission.model_validate(
+    return sim_mission(
         {
             "terraprobe": 1,
             "name": "sim-test",

@@ -8,6 +8,7 @@ from scipy.ndimage import minimum_filter
 
 from terraprobe.mapping import mapper_for
 from terraprobe.schema import Mission
+from terraprobe.sim.mission_schema import sim_mission
 from terraprobe.terrain import (
     GridGeometry,
     TerrainMapper,
@@ -28,7 +29,7 @@ def assert_same(a, b):
 
 
 def test_from_mission_sizes_the_map():
-    mission = Mission.model_validate({"terraprobe": 1, "name": "t", "world": {"bounds": [-1.0, -4.0, 15.0, 4.0]},
+    mission = sim_mission({"terraprobe": 1, "name": "t", "world": {"bounds": [-1.0, -4.0, 15.0, 4.0]},
                                       "goal": {"position": [14.0, 0.0]}, "terrain": {"resolution": 0.1}})
     mapper = mapper_for(mission)
     # (15 - -1) / 0.1 = 160 cells along x, (4 - -4) / 0.1 = 80 along y
@@ -188,6 +189,6 @@ def test_the_mapper_config_defaults_are_the_mission_schemas():
     from terraprobe.mapping import mapper_config
     from terraprobe.terrain.config import MapperConfig
 
-    mission = Mission.model_validate({"terraprobe": 1, "name": "x", "world": {"bounds": [0, 0, 1, 1]}, "goal": {"position": [0, 0]}})
+    mission = Mission.model_validate({"terraprobe": 1, "name": "x", "goal": {"position": [0, 0]}})
     assert mapper_config(mission) == MapperConfig()
     assert dict(MapperConfig().semantic_traversability) == {"plants": 0.8, "water": 0.3}
