@@ -151,7 +151,7 @@ class Approach(MissionBehaviour):
         distance = float(np.linalg.norm(point - xy))
         rmin, rmax = services.mission.probing.reach
         # inside the band itself: the arm accepts 2 cm beyond it, which is for the sway and
-        # drift while the robot stops, pauses and leans (stopping on the slack's edge left none)
+        # drift while the robot stops, pauses and leans (stopping on the slack's edge leaves none)
         if rmin <= distance <= rmax:
             bearing = wrap_angle(math.atan2(point[1] - xy[1], point[0] - xy[0]) - state.pose.yaw)
             if abs(bearing) <= self.params.facing:

@@ -7,7 +7,7 @@ SUCCESS (no new frame); wall time minus the time inside plugin calls and map upd
 (``services.calls.work_time_s``: planning, sensing, costmap and safety-layer updates), median of those
 ticks. ``tick_overhead_live_ms``: the same subtraction on the live ticks themselves, where
 rendering, mapping and physics run between and inside them and leave the CPU caches cold (a
-trivial ten-node py_trees tree costs ~0.05 ms warm and ~0.25 ms right after such work).
+trivial ten-node py_trees tree costs several times as much right after such work as warm).
 ``mission_rtf``: simulated seconds per wall second for the paper's simulation mission with
 everything on (camera at 5 Hz rendered by the rig's camera processes, segmenter, mapping,
 planning, probing, rerun recording), median of ``repeats`` runs (3); ``mission_rtf_learned`` the

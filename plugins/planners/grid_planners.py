@@ -186,8 +186,8 @@ class GridPlanner(PathPlanner):
         """A real path's cost (inf when none was found cheaply): the line, else a coarse plan.
 
         Dijkstra explores every node cheaper than the bound, A* every node with g + h below it.
-        Even corner to corner the coarse plan pays for itself: on the 400 x 400 benchmark map it
-        takes 2.6 ms and spares the search 13 % of the nodes (4 ms)."""
+        Even corner to corner the coarse plan pays for itself: it costs less than the nodes it
+        spares the search (``plan_400_ms`` of ``terraprobe bench perf --only plan``)."""
         upper = gg.cells_cost(cost, gg.line_cells(s, g), res)
         f = self.params.coarse_factor
         if f < 3 or (cost.size < self.coarse_min_cells and not self.heuristic):

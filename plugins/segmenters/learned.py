@@ -58,15 +58,14 @@ class LearnedParams(BaseModel):
     threads: Annotated[int, Field(ge=1, le=256)] | None = None
     #: px: pixels this close (in a (2 n + 1)-square) to a pixel of another label are marked
     #: unsure (``Segmentation.sure``: the maps read them as class 0; the labels stay the
-    #: arg-max, which the held-out score measures). The network's output is blurred across class boundaries, and its false
-    #: positives sit there: on the paper's bush, 1 px held every one of the 36-67 false plant
-    #: pixels of two frames and 5 % of the true ones. 0 marks none.
+    #: arg-max, which the held-out score measures). The network's output is blurred across
+    #: class boundaries, and many of its false positives sit there: a 1 px band takes them in
+    #: and few of the true ones. 0 marks none.
     boundary_px: Annotated[int, Field(ge=0, le=8)] = 1
     #: Pixels whose top softmax probability is below this are marked unsure too. The
-    #: network's false positives are far off and unsure: on the paper mission's first 32 s, 94 %
-    #: of them lay 2-3 m away, where they were 10 % of the plant pixels; 0.95 keeps 15 % of
-    #: those and 93 % of the true ones there. Frame after frame those pixels grew a halo of plant
-    #: cells up to a metre round the bush. 0 marks none.
+    #: network's false positives far off (2-3 m from the camera) are mostly unsure: 0.95 drops
+    #: most of them and keeps most of the true plant pixels there. Fused frame after frame,
+    #: those pixels would grow a halo of plant cells up to a metre round a bush. 0 marks none.
     min_confidence: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.95
 
 

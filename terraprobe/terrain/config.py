@@ -17,8 +17,8 @@ CRITICAL_STEP_M: float = 0.045
 
 #: How far (m) one press speaks for the ground around it. The paper gives a press's C to its whole
 #: segmented region; but a region is a label, and two patches a few cells apart (a bush on hard
-#: ground beside one over collapsible soil) join into one: a press on the first then "cleared"
-#: the second, and the robot walked in. 2 m covers the generated scenes' 2 m-radius patches
+#: ground beside one over collapsible soil) join into one: a press on the first would "clear"
+#: the second, and the robot would walk in. 2 m covers the generated scenes' 2 m-radius patches
 #: from a press near their edge across most of their width; farther cells of the region are
 #: questionable until a press near them.
 PROBE_COVERAGE_M: float = 2.0

@@ -215,8 +215,8 @@ class RerunRecorder:
 
     ``frame_period_s`` / ``map_period_s``: least mission-clock time (s) between two logged camera
     frames / map sets (0 = every call). ``map_max_cells``: maps are strided down to at most this
-    many cells (50 000: the paper mission's 16 m x 10 m map at 0.1 m; logging it at its full
-    0.05 m every second made that mission ~8 % slower), unless a call gives its own
+    many cells (50 000: the paper mission's 16 m x 10 m map at 0.1 m; logging every 0.05 m
+    cell each second slows a recorded mission down), unless a call gives its own
     ``max_cells`` (the runner logs the final maps at full resolution). ``jpeg_quality``: RGB
     images are JPEG-compressed (None = raw). ``blueprint``: write a default viewer layout (3D
     world, camera, map, force plot, tree, events).
@@ -341,7 +341,7 @@ class RerunRecorder:
                 lo_hi = LAYER_RANGES.get(name)
                 pic = colorize_scalar(a, *(lo_hi or (None, None)))
             pic = np.ascontiguousarray(grid_to_image(pic))
-            # naming the colour model spares rerun guessing it (~0.1 ms an image)
+            # naming the colour model spares rerun guessing it for every image
             s.log(map_entity(name), rr.Image(pic, color_model="RGBA" if pic.shape[-1] == 4 else "RGB"))
             if name == "traversability":
                 h, w = pic.shape[:2]
