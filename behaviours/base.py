@@ -72,7 +72,8 @@ class MissionBehaviour(py_trees.behaviour.Behaviour):
 
     def setup(self, **kwargs: Any) -> None:
         if self.context.services is None:
-            raise RuntimeError(f"behaviour {self.name!r} needs a running mission (no services in its context)")
+            raise RuntimeError(f"behaviour {self.name!r} needs a running mission (no services in its context); "
+                               "a unit test gives it some with terraprobe.testing.make_context(make_services())")
 
     def fail(self, message: str) -> Status:
         self.feedback_message = message

@@ -13,7 +13,7 @@ import difflib
 import importlib
 import importlib.metadata
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -107,8 +107,17 @@ def unknown_name_message(name: str, known: list[str]) -> str:
     return f"expected one of: {listed}; found {name!r}{hint}"
 
 
-def make_plugin_manager(autoload: bool | None = None) -> tuple[pluggy.PluginManager, list[LoadProblem], dict[str, str]]:
-    """A fresh manager with the built-ins and (unless disabled) the entry-point plugins.
+#: The distribution reported for a plugin handed to :func:`load_registry` directly.
+NOT_INSTALLED = "(not installed)"
+
+
+def make_plugin_manager(
+    autoload: bool | None = None, plugins: Sequence[Any] = ()
+) -> tuple[pluggy.PluginManager, list[LoadProblem], dict[str, str]]:
+    """A fresh manager with the built-ins, then ``plugins`` (modules or objects with hook
+    implementations, registered under their ``__name__``: a test registers the plugin it tests
+    without installing it), then (unless disabled) the entry-point plugins. An entry point that
+    loads an object already registered is skipped.
 
     Returns the manager, the problems met while importing, and plugin name -> distribution.
     """
@@ -121,6 +130,9 @@ def make_plugin_manager(autoload: bool | None = None) -> tuple[pluggy.PluginMana
     loaders: list[tuple[str, str, Callable[[], Any]]] = [
         (module, "terraprobe", lambda m=module: importlib.import_module(m)) for module in DEFAULT_PLUGINS
     ]
+    for plugin in plugins:
+        name = getattr(plugin, "__name__", None) or type(plugin).__name__
+        loaders.append((name, NOT_INSTALLED, lambda p=plugin: p))
     if autoload:
         for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
             dist = ep.dist.name if ep.dist is not None else "unknown"
@@ -130,6 +142,8 @@ def make_plugin_manager(autoload: bool | None = None) -> tuple[pluggy.PluginMana
             continue
         try:
             plugin = load()
+            if pm.is_registered(plugin):  # handed in directly and installed too: once is enough
+                continue
             pm.register(plugin, name=name)
         except Exception as exc:  # a broken plugin must not take the others down
             problems.append(LoadProblem(name, dist, "import", f"{type(exc).__name__}: {exc}"))
@@ -147,9 +161,10 @@ def make_plugin_manager(autoload: bool | None = None) -> tuple[pluggy.PluginMana
     return pm, problems, dists
 
 
-def load_registry(autoload: bool | None = None) -> Registry:
-    """Load every plugin and call every hook, one implementation at a time."""
-    pm, problems, dists = make_plugin_manager(autoload)
+def load_registry(autoload: bool | None = None, plugins: Sequence[Any] = ()) -> Registry:
+    """Load every plugin and call every hook, one implementation at a time (``plugins``: see
+    :func:`make_plugin_manager`)."""
+    pm, problems, dists = make_plugin_manager(autoload, plugins)
     registry = Registry(problems=list(problems))
     for kind, hook_name in KINDS.items():
         hook = getattr(pm.hook, hook_name)
