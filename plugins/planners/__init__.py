@@ -3,6 +3,9 @@
 Registered through the same hooks a third-party plugin uses (DESIGN section 6); the factories
 are the planner classes, called as ``factory(params, context)`` with ``params`` an instance of
 their ``Params`` model.
+
+``downsample``, ``inset_cells`` and ``standable_mask`` are the ``nearest`` planner's rules as
+plain functions, for a third-party probe planner to reuse (docs/plugins.md).
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ from terraprobe.plugins.planners.grid_planners import (
     GridPlanner,
     GridPlannerParams,
 )
-from terraprobe.plugins.planners.probe import NearestParams, NearestProbePlanner, downsample, standable_mask
+from terraprobe.plugins.planners.probe import NearestParams, NearestProbePlanner, downsample, inset_cells, standable_mask
 from terraprobe.plugins.planners.simplify import segment_cost, simplify_path
 
 __all__ = [
@@ -25,6 +28,7 @@ __all__ = [
     "NearestParams",
     "NearestProbePlanner",
     "downsample",
+    "inset_cells",
     "segment_cost",
     "simplify_path",
     "standable_mask",

@@ -38,13 +38,18 @@ def env(example_installed):
     return {k: v for k, v in os.environ.items() if k != "TERRAPROBE_DISABLE_PLUGIN_AUTOLOAD"}
 
 
-def test_pip_install_registers_three_components(env):
+#: What the example registers: one component per hook.
+EXAMPLE_COMPONENTS = {
+    ("segmenter", "threshold"), ("path_planner", "straight"), ("probe_planner", "closest-cell"),
+    ("force_sensor", "constant"), ("behaviour", "look-around"), ("tree", "look-first"), ("rig", "point"),
+}
+
+
+def test_pip_install_registers_one_component_per_hook(env):
     out = _run("-c", PROBE, env=env)
     assert out.returncode == 0, out.stderr
     listed = {(k, n): d for k, n, d in json.loads(out.stdout.strip().splitlines()[-1])}
-    assert listed[("segmenter", "threshold")] == "terraprobe-example"
-    assert listed[("path_planner", "straight")] == "terraprobe-example"
-    assert listed[("force_sensor", "constant")] == "terraprobe-example"
+    assert {key for key, dist in listed.items() if dist == "terraprobe-example"} == EXAMPLE_COMPONENTS
     # the built-ins still win their names and keep their distribution
     assert listed[("path_planner", "dijkstra")] == "terraprobe"
 
@@ -63,7 +68,21 @@ def test_pip_install_registers_three_components(env):
     listing = subprocess.run([cli, "plugins"], capture_output=True, text=True, timeout=120, env=env)
     assert listing.returncode == 0 and "terraprobe-example" in listing.stdout
     rows = {tuple(line.split()[:3]) for line in listing.stdout.splitlines()}
-    assert ("force_sensor", "constant", "terraprobe-example") in rows
+    assert {(kind, name, "terraprobe-example") for kind, name in EXAMPLE_COMPONENTS} <= rows
+
+
+def test_the_point_rig_runs_the_default_tree_from_the_command_line(env, tmp_path):
+    """No simulator: the example's ``point`` rig (a kinematic robot on a flat map, a scripted
+    camera) walks its mission with the default tree, probes the moss once (110 N: C = 0) and
+    reaches the goal; `terraprobe run` exits 0."""
+    cli = str(Path(sys.executable).with_name("terraprobe"))
+    run = subprocess.run([cli, "run", str(EXAMPLE / "missions" / "point-robot.yaml"), "--out", str(tmp_path), "--quiet"],
+                         capture_output=True, text=True, timeout=300, env=env)
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    assert report["outcome"] == "reached" and report["tree"] == "default"
+    assert [p["region"] for p in report["probes"]] == ["moss"] and report["probes"][0]["collapsibility"] == 0.0
+    assert report["safety_violations"] == [] and (tmp_path / "map.png").is_file()
 
 
 @pytest.mark.sim

@@ -1,13 +1,21 @@
 """The plugin module named by the ``terraprobe`` entry point.
 
-It registers three components, one per hook, each a class called as ``factory(params, context)``
-with ``params`` an instance of its ``Params`` model (terraprobe validates the mission's ``with:``
-mapping against it, so a typo in a mission is an error that names the key):
+It registers one component per hook, each a class called as ``factory(params, context)`` (a
+behaviour: ``factory(name, params, context)``) with ``params`` an instance of its ``Params``
+model (terraprobe validates the mission's ``with:`` mapping against it, so a typo in a mission
+is an error that names the key):
 
 - segmenter ``threshold``: labels pixels whose RGB lies inside a box as one class;
 - path planner ``straight``: the straight cell line from start to goal, if it crosses no lethal
   cell, else :class:`terraprobe.errors.NoPathError`;
-- force sensor ``constant``: a fixed force at a fixed rate, for bench tests.
+- probe planner ``closest-cell``: the region cell nearest the robot, pressed from the middle of
+  the reach band (:mod:`terraprobe_example.probe_planner`);
+- force sensor ``constant``: a fixed force at a fixed rate, for bench tests;
+- behaviour ``look-around``: turn on the spot until the camera has swept the surroundings, and
+  tree ``look-first``: one look round, then the built-in ``default`` tree
+  (:mod:`terraprobe_example.behaviours`);
+- rig ``point``: a kinematic point robot on a flat map with a scripted camera
+  (:mod:`terraprobe_example.rig`).
 """
 
 from __future__ import annotations
@@ -29,6 +37,11 @@ if terraprobe.PLUGIN_API_VERSION != REQUIRES_PLUGIN_API:  # fail loudly at impor
     raise ImportError(
         f"terraprobe-example needs plugin API {REQUIRES_PLUGIN_API}, terraprobe has {terraprobe.PLUGIN_API_VERSION}"
     )
+
+# after the version check: these modules use the API it vouches for
+from terraprobe_example.behaviours import LookAround, look_first_tree
+from terraprobe_example.probe_planner import ClosestCellPlanner
+from terraprobe_example.rig import PointRig
 
 RGB = list[int]
 
@@ -168,5 +181,25 @@ def terraprobe_path_planners():
 
 
 @hookimpl
+def terraprobe_probe_planners():
+    return {"closest-cell": ClosestCellPlanner}
+
+
+@hookimpl
 def terraprobe_force_sensors():
     return {"constant": ConstantForceSensor}
+
+
+@hookimpl
+def terraprobe_behaviours():
+    return {"look-around": LookAround}
+
+
+@hookimpl
+def terraprobe_trees():
+    return {"look-first": look_first_tree}
+
+
+@hookimpl
+def terraprobe_rigs():
+    return {"point": PointRig}

@@ -28,7 +28,11 @@ def costmap(cost) -> Costmap:
 def test_hooks_register_one_component_each():
     assert set(plugin.terraprobe_segmenters()) == {"threshold"}
     assert set(plugin.terraprobe_path_planners()) == {"straight"}
+    assert set(plugin.terraprobe_probe_planners()) == {"closest-cell"}
     assert set(plugin.terraprobe_force_sensors()) == {"constant"}
+    assert set(plugin.terraprobe_behaviours()) == {"look-around"}
+    assert set(plugin.terraprobe_trees()) == {"look-first"}
+    assert set(plugin.terraprobe_rigs()) == {"point"}
 
 
 def test_threshold_labels_green_pixels():
