@@ -1,8 +1,9 @@
 """approach: it stops in reach of the probe point, and gives up at its stand when that is not.
 
 A 4 m x 2 m open map at 0.05 m, reach [0.4, 0.7] m, the probe point at (2.0, 1.0); the real
-``dijkstra`` plans on a costmap built by hand, and the rig is a stand-in that stays where the test
-puts it (the approach's command is recorded, not carried out).
+``dijkstra`` plans on a costmap built by hand (the kit's ``make_services(costmap)``), and the
+rig is the kit's FakeRig, never stepped: it stays where the test puts it and the approach's
+command is recorded, not carried out.
 """
 
 from __future__ import annotations
@@ -11,35 +12,23 @@ import numpy as np
 import py_trees
 import pytest
 
-from terraprobe.mapping import mapper_for
-from terraprobe.plugin_manager import load_registry
 from terraprobe.plugins.planners import DijkstraPlanner
-from terraprobe.plugins_api import PluginContext, ProbeTarget
-from terraprobe.schema import Mission
-from terraprobe.terrain import Costmap, GridGeometry
-from tests.core.stand_ins import HandMadeMap, StandInRig
+from terraprobe.plugins_api import ProbeTarget
+from terraprobe.testing import FakeRig, build_behaviour, make_context, make_costmap, make_mission, make_services, write
 
 RES = 0.05
 POINT = (2.0, 1.0)
 
 
 def _approach(robot_xy, stand):
-    py_trees.blackboard.Blackboard.clear()
-    mission = Mission.model_validate({
-        "terraprobe": 1, "name": "approach", "world": {"bounds": [0.0, 0.0, 4.0, 2.0]},
-        "goal": {"position": [3.5, 1.0]}, "probing": {"reach": [0.4, 0.7]},
-    })
-    geo = GridGeometry.from_bounds((0.0, 0.0, 4.0, 2.0), RES)
-    z = np.zeros(geo.shape, dtype=bool)
-    rig = StandInRig(robot_xy)
-    services = HandMadeMap(mission=mission, rig=rig, mapper=mapper_for(mission), segmenter=None,
-                           path_planner=DijkstraPlanner(), probe_planner=None, force_sensor=None)
-    services.cm = Costmap(geo, np.ones(geo.shape, dtype=np.float32), z, z.copy(), z.copy())
-    context = PluginContext(mission=mission, services=services)
-    behaviour = load_registry(autoload=False).get("behaviour", "approach").factory("approach", {}, context)
-    writer = py_trees.blackboard.Client(name="test", namespace="/mission")
-    writer.register_key("target", access=py_trees.common.Access.WRITE)
-    writer.target = ProbeTarget(point=POINT, stand=stand, distance=float(np.hypot(stand[0] - robot_xy[0], stand[1] - robot_xy[1])))
+    mission = make_mission((0.0, 0.0, 4.0, 2.0), goal=(3.5, 1.0), probing={"reach": [0.4, 0.7]})
+    rig = FakeRig((*robot_xy, 0.0))
+    services = make_services(make_costmap(bounds=(0.0, 0.0, 4.0, 2.0), resolution=RES), rig=rig, mission=mission,
+                             path_planner=DijkstraPlanner())
+    context = make_context(services)
+    behaviour = build_behaviour("approach", context=context)
+    write(context, target=ProbeTarget(point=POINT, stand=stand,
+                                      distance=float(np.hypot(stand[0] - robot_xy[0], stand[1] - robot_xy[1]))))
     behaviour.initialise()
     return behaviour, rig
 
@@ -48,7 +37,6 @@ def test_in_reach_and_facing_is_success():
     approach, rig = _approach((1.45, 1.0), (1.45, 1.0))  # 0.55 m from the point, facing it
     assert approach.update() == py_trees.common.Status.SUCCESS
     assert rig.command == (0.0, 0.0) and "in reach" in approach.feedback_message
-    py_trees.blackboard.Blackboard.clear()
 
 
 def test_at_its_stand_but_out_of_reach_it_fails_instead_of_circling():
@@ -59,11 +47,9 @@ def test_at_its_stand_but_out_of_reach_it_fails_instead_of_circling():
     message = approach.feedback_message
     assert message.startswith("at the stand (") and message.endswith("but 0.72 m from the probe point (reach 0.4-0.7 m)")
     assert approach._path[-1] == pytest.approx((1.275, 1.025))
-    py_trees.blackboard.Blackboard.clear()
 
 
 def test_on_the_way_to_its_stand_it_walks():
     approach, rig = _approach((0.5, 1.0), (1.45, 1.0))  # 1.5 m from the point
     assert approach.update() == py_trees.common.Status.RUNNING
     assert rig.command is not None and rig.command[0] > 0.0
-    py_trees.blackboard.Blackboard.clear()

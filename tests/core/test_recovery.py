@@ -2,17 +2,13 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
 from terraprobe.behaviours.base import Status
 from terraprobe.behaviours.recovery import BackUp, NoProgress, back_up_path
 from terraprobe.navigation import ProgressChecker, trail_back
-from terraprobe.plugins_api import PluginContext
-from terraprobe.rig import ArmPhase, Footprint, SpeedLimits
-from terraprobe.types import Pose2D, RobotState
+from terraprobe.testing import FakeRig, build_behaviour, make_mission, make_services
 
 
 def test_still_for_the_allowance_is_a_stall():
@@ -49,54 +45,37 @@ def test_trail_back_takes_the_last_metres_newest_first():
     assert trail_back(trail[:1], 1.0).shape == (0, 2)
 
 
-class _Rig:
-    def __init__(self, xy=(0.0, 0.0), yaw=0.0) -> None:
-        self.xy, self.yaw, self.time = xy, yaw, 0.0
-        self.command = None
-        self.phase = ArmPhase.STOWED
-
-    def state(self) -> RobotState:
-        return RobotState(Pose2D(*self.xy, self.yaw), 0.45, 0.0, 0.0, 0.0, self.time)
-
-    def arm_status(self):
-        return SimpleNamespace(phase=self.phase)
-
-    footprint = Footprint(0.3, 0.65, 0.32)
-    speed_limits = SpeedLimits(1.0, 0.8)
-
-    def set_velocity(self, forward: float, yaw_rate: float, deadline: float | None = None) -> None:
-        self.command = (forward, yaw_rate)
-
-    def stop(self) -> None:
-        self.command = (0.0, 0.0)
+#: The map the recovery tests walk on: seen, flat and traversable everywhere, so every step is
+#: safe unless a test says otherwise.
+BOUNDS = (-2.0, -2.0, 5.0, 3.0)
 
 
-def _services(rig: _Rig, trail=(), unseen=None) -> SimpleNamespace:
-    services = SimpleNamespace(rig=rig, probes=[], events=[], stuck_reason=None, trail=list(trail), unseen_at=unseen,
-                               mission=SimpleNamespace(limits=SimpleNamespace(max_frame_age=1.0, rate=5.0)))
-    services.now = lambda: rig.time
-    services.event = lambda text: services.events.append((rig.time, text))
+def _rig(xy=(0.0, 0.0), yaw=0.0) -> FakeRig:
+    """The kit's rig, never stepped: it stays where the test puts it, commands recorded."""
+    return FakeRig((*xy, yaw))
+
+
+def _services(rig: FakeRig, trail=(), unseen=None):
+    services = make_services(rig=rig, mission=make_mission(BOUNDS), seen=True)
+    services.trail = [tuple(p) for p in trail]
+    services.unseen_at = unseen
     services.last_frame_stamp = 0.0
-    services.lethal_under = lambda points: np.zeros(len(points), dtype=bool)
-    services.path_problem = lambda points: None  # every step safe
     return services
 
 
 def _tick(behaviour, services, t: float) -> Status:
-    services.rig.time = t
+    services.rig.set_time(t)
     services.last_frame_stamp = t  # frames keep coming
     behaviour.tick_once()
     return behaviour.status
 
 
 def _no_progress(services, **params) -> NoProgress:
-    node = NoProgress("no-progress", params, PluginContext(mission=None, services=services))
-    node.setup()
-    return node
+    return build_behaviour(NoProgress, params, services=services, name="no-progress")
 
 
 def test_a_stall_calls_for_a_recovery_and_the_fourth_at_one_place_is_stuck():
-    rig = _Rig((2.0, 1.0))
+    rig = _rig((2.0, 1.0))
     services = _services(rig)
     node = _no_progress(services, radius=0.5, allowance=15.0, recoveries=3)
     t = 0.0
@@ -115,25 +94,25 @@ def test_a_stall_calls_for_a_recovery_and_the_fourth_at_one_place_is_stuck():
 
 
 def test_stalls_at_new_places_start_a_new_count():
-    rig = _Rig((0.0, 0.0))
+    rig = _rig((0.0, 0.0))
     services = _services(rig)
     node = _no_progress(services, radius=0.5, allowance=1.0, recoveries=1)
     for k in range(3):  # three stalls, each 2 m from the last: never stuck
-        rig.xy = (2.0 * k, 0.0)
+        rig.place(2.0 * k, 0.0)
         statuses = [_tick(node, services, 10.0 * k + 0.2 * i) for i in range(6)]
         assert Status.SUCCESS in statuses
     assert services.stuck_reason is None
 
 
 def test_probing_and_lost_frames_are_not_stalls():
-    rig = _Rig()
+    rig = _rig()
     services = _services(rig)
     node = _no_progress(services, radius=0.5, allowance=15.0)
-    rig.phase = ArmPhase.PRESSING
+    rig.arm_probe((0.55, 0.0))  # the arm out: probing
     assert all(_tick(node, services, 0.2 * k) == Status.FAILURE for k in range(200))  # 40 s probing
-    rig.phase = ArmPhase.STOWED
+    rig.arm_retract()  # stowed 0.5 s later, while the frames are still late
     for k in range(200):  # 40 s with the newest frame 5 s old
-        rig.time = 40.0 + 0.2 * k
+        rig.set_time(40.0 + 0.2 * k)
         services.last_frame_stamp = 35.0
         node.tick_once()
         assert node.status == Status.FAILURE
@@ -144,20 +123,18 @@ def test_probing_and_lost_frames_are_not_stalls():
 
 
 def _back_up(services, **params) -> BackUp:
-    node = BackUp("back-up", params, PluginContext(mission=None, services=services))
-    node.setup()
-    return node
+    return build_behaviour(BackUp, params, services=services, name="back-up")
 
 
 def test_back_up_walks_backwards_along_the_trail():
     # walked from (0, 0) to (1, 0) facing +x: backing up moves -x, heading kept (rear on the trail)
-    rig = _Rig((1.0, 0.0), yaw=0.0)
+    rig = _rig((1.0, 0.0), yaw=0.0)
     services = _services(rig, [(0.25 * k, 0.0) for k in range(5)])
     node = _back_up(services, distance=0.75, speed=0.15, lookahead=0.3)
     assert _tick(node, services, 0.0) == Status.RUNNING
     # target straight behind: the rear faces it (alpha 0), 0.75 m left > lookahead: full speed
     assert rig.command == pytest.approx((-0.15, 0.0))
-    rig.xy = (0.27, 0.0)  # 0.02 m from the trail's point 0.75 m back
+    rig.place(0.27, 0.0)  # 0.02 m from the trail's point 0.75 m back
     assert _tick(node, services, 6.0) == Status.SUCCESS
     assert rig.command == (0.0, 0.0)
 
@@ -190,25 +167,25 @@ def test_the_way_back_stops_short_of_ground_now_lethal_but_backs_out_of_it():
 
 
 def test_backed_up_it_turns_to_face_the_unseen_ground():
-    rig = _Rig((1.0, 0.0), yaw=0.0)
+    rig = _rig((1.0, 0.0), yaw=0.0)
     # the unseen ground lies at (2, 1): bearing atan2(1, 1) = pi/4 from the trail's start
     services = _services(rig, [(0.25 * k, 0.0) for k in range(5)], unseen=np.array([2.0, 1.0]))
     node = _back_up(services, distance=0.5, view_distance=1.0)
     _tick(node, services, 0.0)
     end = node._path[-1]
     np.testing.assert_array_equal(end, [0.5, 0.0])  # 0.5 m back; (0.5, 0) is 1.80 m from (2, 1)
-    rig.xy = tuple(end)
+    rig.place(*end)
     assert _tick(node, services, 4.0) == Status.RUNNING
     bearing = np.arctan2(1.0, 1.5)
     assert rig.command == pytest.approx((0.0, 0.8))  # 1.5 x 0.588 rad, clipped to 0.8 rad/s
-    rig.yaw = bearing - 0.1
+    rig.place(*end, yaw=bearing - 0.1)
     assert _tick(node, services, 5.0) == Status.SUCCESS
     assert rig.command == (0.0, 0.0)
 
 
 def test_back_up_turns_its_rear_to_the_trail_first():
     # came from +y to (0, 0) but faces +x: the trail lies to its left, the rear must turn to it
-    rig = _Rig((0.0, 0.0), yaw=0.0)
+    rig = _rig((0.0, 0.0), yaw=0.0)
     services = _services(rig, [(0.0, 1.0 - 0.1 * k) for k in range(11)])
     node = _back_up(services)
     assert _tick(node, services, 0.0) == Status.RUNNING
@@ -218,7 +195,7 @@ def test_back_up_turns_its_rear_to_the_trail_first():
 
 
 def test_back_up_without_a_trail_fails():
-    rig = _Rig()
+    rig = _rig()
     services = _services(rig, [(0.0, 0.0)])
     node = _back_up(services)
     assert _tick(node, services, 0.0) == Status.FAILURE
@@ -226,7 +203,7 @@ def test_back_up_without_a_trail_fails():
 
 
 def test_back_up_gives_up_when_it_takes_too_long():
-    rig = _Rig((1.0, 0.0))
+    rig = _rig((1.0, 0.0))
     services = _services(rig, [(0.25 * k, 0.0) for k in range(5)])
     node = _back_up(services, distance=0.75, speed=0.2)  # budget 3 * 0.75 / 0.2 + 5 = 16.25 s
     assert _tick(node, services, 0.0) == Status.RUNNING
@@ -236,7 +213,7 @@ def test_back_up_gives_up_when_it_takes_too_long():
 
 
 def test_a_step_off_the_trail_onto_lethal_ground_stops_the_back_up():
-    rig = _Rig((1.0, 0.0), yaw=0.0)
+    rig = _rig((1.0, 0.0), yaw=0.0)
     services = _services(rig, [(0.25 * k, 0.0) for k in range(5)])
     checked = []
 

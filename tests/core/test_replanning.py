@@ -2,7 +2,8 @@
 
 A 4 m x 2 m open map at 0.05 m, robot at (0.5, 1.0), goal (3.5, 1.0): the first plan is the
 straight row of cells, 3.0 m at cost 1 per metre. The planner is the real ``dijkstra`` with a
-call counter; the costmap is built by hand so each test sets exactly the cells it needs.
+call counter; the costmap is built by hand (the kit's ``make_services(costmap)``) so each test
+sets exactly the cells it needs, and the kit's FakeRig, never stepped, stays where the test puts it.
 """
 
 from __future__ import annotations
@@ -11,13 +12,8 @@ import numpy as np
 import py_trees
 import pytest
 
-from terraprobe.mapping import mapper_for
-from terraprobe.plugin_manager import load_registry
 from terraprobe.plugins.planners import DijkstraPlanner
-from terraprobe.plugins_api import PluginContext
-from terraprobe.schema import Mission
-from terraprobe.terrain import Costmap, GridGeometry
-from tests.core.stand_ins import HandMadeMap, StandInRig
+from terraprobe.testing import FakeRig, build_behaviour, make_costmap, make_mission, make_services
 
 RES = 0.05
 
@@ -32,23 +28,13 @@ class CountingDijkstra(DijkstraPlanner):
 
 @pytest.fixture()
 def setup():
-    py_trees.blackboard.Blackboard.clear()
-    mission = Mission.model_validate({
-        "terraprobe": 1, "name": "replan", "world": {"bounds": [0.0, 0.0, 4.0, 2.0]},
-        "goal": {"position": [3.5, 1.0]},
-    })
-    geo = GridGeometry.from_bounds((0.0, 0.0, 4.0, 2.0), RES)
-    z = np.zeros(geo.shape, dtype=bool)
-    rig = StandInRig()
+    mission = make_mission((0.0, 0.0, 4.0, 2.0), goal=(3.5, 1.0))
+    rig = FakeRig((0.5, 1.0, 0.0))
     planner = CountingDijkstra()
-    services = HandMadeMap(mission=mission, rig=rig, mapper=mapper_for(mission), segmenter=None,
-                           path_planner=planner, probe_planner=None, force_sensor=None)
-    services.cm = Costmap(geo, np.ones(geo.shape, dtype=np.float32), z, z.copy(), z.copy())
-    registry = load_registry(autoload=False)
-    context = PluginContext(mission=mission, services=services)
-    behaviour = registry.get("behaviour", "plan-path").factory("plan-path", {}, context)
-    yield behaviour, services, planner, rig
-    py_trees.blackboard.Blackboard.clear()
+    services = make_services(make_costmap(bounds=(0.0, 0.0, 4.0, 2.0), resolution=RES), rig=rig, mission=mission,
+                             path_planner=planner)
+    behaviour = build_behaviour("plan-path", services=services)
+    return behaviour, services, planner, rig
 
 
 def test_plans_once_then_keeps_a_valid_path_until_the_period(setup):
@@ -56,10 +42,11 @@ def test_plans_once_then_keeps_a_valid_path_until_the_period(setup):
     assert plan.update() == py_trees.common.Status.SUCCESS and planner.calls == 1
     path = plan.bb.path
     assert path.cost == pytest.approx(3.0, abs=1e-6)
-    rig.time, rig.xy = 0.5, (0.8, 1.0)  # walked along it
+    rig.set_time(0.5)
+    rig.place(0.8, 1.0)  # walked along it
     assert plan.update() == py_trees.common.Status.SUCCESS
     assert planner.calls == 1 and plan.bb.path is path
-    rig.time = 1.0  # replan_period 1.0 s after the first plan
+    rig.set_time(1.0)  # replan_period 1.0 s after the first plan
     plan.update()
     assert planner.calls == 2
 
@@ -67,27 +54,27 @@ def test_plans_once_then_keeps_a_valid_path_until_the_period(setup):
 def test_a_lethal_cell_on_the_path_replans_at_once(setup):
     plan, services, planner, rig = setup
     plan.update()
-    services.cm.cost[40, 18:23] = np.inf  # a wall across the row at x = 2.0 m
-    rig.time = 0.2
+    services.fixed_costmap.cost[40, 18:23] = np.inf  # a wall across the row at x = 2.0 m
+    rig.set_time(0.2)
     plan.update()
     assert planner.calls == 2
     cells = plan.bb.path.meta["cells"]
-    assert np.isfinite(services.cm.cost[cells[:, 0], cells[:, 1]]).all()
+    assert np.isfinite(services.fixed_costmap.cost[cells[:, 0], cells[:, 1]]).all()
 
 
 def test_a_dearer_path_replans_a_cheaper_one_does_not(setup):
     plan, services, planner, rig = setup
     plan.update()
-    services.cm.cost[30:50, 20] = 1.05  # 5 % dearer along 1 m: within the 10 % hysteresis
-    rig.time = 0.2
+    services.fixed_costmap.cost[30:50, 20] = 1.05  # 5 % dearer along 1 m: within the 10 % hysteresis
+    rig.set_time(0.2)
     plan.update()
     assert planner.calls == 1
-    services.cm.cost[30:50, 20] = 3.0  # the rest now costs 2.0 + 1.0 * 3 = 5.0 > 1.1 * 3.0
-    rig.time = 0.4
+    services.fixed_costmap.cost[30:50, 20] = 3.0  # the rest now costs 2.0 + 1.0 * 3 = 5.0 > 1.1 * 3.0
+    rig.set_time(0.4)
     plan.update()
     assert planner.calls == 2
-    services.cm.cost[...] = 1.0  # cheaper again: kept until the period
-    rig.time = 0.6
+    services.fixed_costmap.cost[...] = 1.0  # cheaper again: kept until the period
+    rig.set_time(0.6)
     plan.update()
     assert planner.calls == 2
 
@@ -96,10 +83,11 @@ def test_a_map_revision_or_leaving_the_path_replans(setup):
     plan, services, planner, rig = setup
     plan.update()
     services.revise()  # e.g. a probe result was fused into the map
-    rig.time = 0.2
+    rig.set_time(0.2)
     plan.update()
     assert planner.calls == 2
-    rig.time, rig.xy = 0.4, (1.0, 1.4)  # 0.4 m off the path
+    rig.set_time(0.4)
+    rig.place(1.0, 1.4)  # 0.4 m off the path
     plan.update()
     assert planner.calls == 3
 

@@ -8,32 +8,21 @@ that geometry and the rules: unseen (unless a single-cell gap), lethal, avoided,
 from __future__ import annotations
 
 import numpy as np
+import py_trees
 import pytest
 
-from terraprobe.mapping import mapper_for
-from terraprobe.schema import Mission
+from terraprobe.rig import Footprint
 from terraprobe.services import AVOIDED, LETHAL, UNPROBED, UNSEEN, MissionServices
 from terraprobe.terrain.box import Box
-from terraprobe.rig import ArmPhase, ArmStatus, Footprint
-from terraprobe.types import Pose2D, RobotState
+from terraprobe.testing import FakeRig, make_mission, make_services
 
 RES = 0.05
 
 
-class StandingRig:
-    """Only what the services ask of a rig outside a run: where the robot stands, its body."""
-
-    time = 0.0
-    footprint = Footprint(0.3, 0.65, 0.32)
-
-    def state(self) -> RobotState:
-        return RobotState(Pose2D(1.9, 1.9, 0.0), 0.45, 0.0, 0.0, 0.0, 0.0)
-
-    def stop(self) -> None:
-        pass
-
-    def arm_status(self) -> ArmStatus:
-        return ArmStatus(ArmPhase.STOWED, (0.0, 0.0, 0.0))
+def standing_rig(footprint: Footprint = Footprint(0.3, 0.65, 0.32)) -> FakeRig:
+    """The robot standing at (1.9, 1.9), never stepped: where it stands only matters for the
+    ground the services count as stood on at the start, which the services below forget."""
+    return FakeRig((1.9, 1.9, 0.0), footprint=footprint)
 
 
 def centre(i: int, j: int) -> np.ndarray:
@@ -42,18 +31,8 @@ def centre(i: int, j: int) -> np.ndarray:
 
 def _seen_flat_services(rig=None, **mission_keys) -> MissionServices:
     """Services over the 2 m x 2 m map, every cell observed and traversable, none stood on."""
-    mission = Mission.model_validate({
-        "terraprobe": 1, "name": "safety", "world": {"bounds": [0.0, 0.0, 2.0, 2.0]},
-        "goal": {"position": [1.5, 1.5]}, **mission_keys,
-    })
-    mapper = mapper_for(mission)
-    mapper.observed[...] = True
-    mapper.map["traversability"][...] = 1.0
-    s = MissionServices(mission=mission, rig=rig or StandingRig(), mapper=mapper, segmenter=None,
-                        path_planner=None, probe_planner=None, force_sensor=None)
-    s.stood_on[...] = False
-    s.invalidate()
-    return s
+    mission = make_mission((0.0, 0.0, 2.0, 2.0), goal=(1.5, 1.5), **mission_keys)
+    return make_services(rig=rig or standing_rig(), mission=mission, seen=True)
 
 
 @pytest.fixture()
@@ -65,9 +44,8 @@ def test_the_footprint_is_the_rigs():
     """The rig owns the footprint: a lethal cell 0.4 m ahead of the base centre, i.e. 8 cells
     from cell 20 to cell 28 (centres 1.025 m and 1.425 m), is outside a 0.3 m disk and inside a
     0.45 m one, and the costmap inflates by the rig's radius plus the planning margin."""
-    wide = StandingRig()
-    wide.footprint = Footprint(0.45, 0.9, 0.5)
-    for rig, radius, blocked in ((StandingRig(), 0.3, False), (wide, 0.45, True)):
+    wide = standing_rig(Footprint(0.45, 0.9, 0.5))
+    for rig, radius, blocked in ((standing_rig(), 0.3, False), (wide, 0.45, True)):
         s = _seen_flat_services(rig=rig)
         assert s.footprint_radius == radius
         s.mapper.map["traversability"][28, 20] = 0.1
@@ -243,26 +221,20 @@ def test_the_layer_is_cached_until_invalidated(services):
 
 
 def test_giving_up_waits_until_the_unprobed_ground_is_near(services):
-    import py_trees
-
     from terraprobe.behaviours.probing import AvoidRegion
-    from terraprobe.plugins_api import PluginContext
+    from terraprobe.testing import build_behaviour, make_context, write
 
     rid = _plant_region(services)  # cells (24..29, 18..22); the robot stands at (1.9, 1.9)
-    ns = "/mission/test-avoid"
-    context = PluginContext(mission=services.mission, services=services, blackboard=ns)
-    writer = py_trees.blackboard.Client(name="writer", namespace=ns)
-    writer.register_key("region", access=py_trees.common.Access.WRITE)
-    writer.region = rid
+    context = make_context(services)
+    write(context, region=rid)
     # nearest region cell centre (1.475, 1.125): 0.884 m from the robot
-    far = AvoidRegion("give-up-later", {"defer_beyond": 0.8}, context)
+    far = build_behaviour(AvoidRegion, {"defer_beyond": 0.8}, context=context, name="give-up-later")
     assert far.update() == py_trees.common.Status.FAILURE
     assert far.feedback_message == f"region {rid}: its unprobed ground is 0.9 m away: closer first"
     assert services.avoid_regions == {}
-    near = AvoidRegion("give-up-now", {"defer_beyond": 0.9}, context)
+    near = build_behaviour(AvoidRegion, {"defer_beyond": 0.9}, context=context, name="give-up-now")
     assert near.update() == py_trees.common.Status.SUCCESS
     assert services.avoid_regions == {rid: "could not be probed"}
-    py_trees.blackboard.Blackboard.clear()
 
 
 def test_a_give_up_near_a_point_avoids_the_unprobed_ground_within_a_metre_of_it():
