@@ -8,9 +8,10 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
+from terraprobe.behaviours.planning import plan_leaving_lethal
+from terraprobe.calls import PluginCallError
 from terraprobe.errors import NoPathError
 from terraprobe.navigation import points_ahead, pursuit_command, turn_rate, wrap_angle
-from terraprobe.calls import PluginCallError
 from terraprobe.safety import Hazard, HazardKind, SafetyPolicy
 
 
@@ -162,9 +163,8 @@ class Approach(MissionBehaviour):
             self.feedback_message = f"turning to face the probe point ({bearing:.2f} rad)"
             return Status.RUNNING
         if self._path is None or len(self._path) < 2:
-            label = f"path planner {services.mission.plugins.path_planner.use!r}"
             try:
-                plan = services.calls.call(label, services.path_planner.plan, services.maps.costmap(), tuple(xy), tuple(target.stand))
+                plan = plan_leaving_lethal(services, services.maps.costmap(), tuple(xy), tuple(target.stand))
             except NoPathError as exc:
                 return self.fail(f"stand point unreachable: {exc}")
             except PluginCallError as exc:

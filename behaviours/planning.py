@@ -6,11 +6,28 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
+from terraprobe.calls import PluginCallError, finite_or_raise
 from terraprobe.errors import NoPathError, NoProbePointError, StartBlockedError
 from terraprobe.navigation import nearest_index
 from terraprobe.plugins_api import ProbeTarget
-from terraprobe.calls import PluginCallError, finite_or_raise
 from terraprobe.types import Path
+
+
+def plan_leaving_lethal(services, costmap, start: tuple[float, float], goal: tuple[float, float]) -> Path:
+    """The path planner's path from ``start`` to ``goal`` (m) over ``costmap``. A robot standing
+    on a lethal cell (an inflated margin, a region that just turned lethal) leaves by the nearest
+    free cell within the footprint radius plus :data:`ESCAPE_SEARCH_M`, as Nav2 clears the
+    robot's footprint; the path then starts where it stands. Raises the planner's NoPathError
+    (StartBlockedError when no free cell is that near) and PluginCallError."""
+    label = f"path planner {services.mission.plugins.path_planner.use!r}"
+    try:
+        return services.calls.call(label, services.path_planner.plan, costmap, start, goal)
+    except StartBlockedError:
+        escape = nearest_free(costmap, start, services.footprint_radius + ESCAPE_SEARCH_M)
+        if escape is None:
+            raise
+        path = services.calls.call(label, services.path_planner.plan, costmap, escape, goal)
+        return Path(np.vstack([np.asarray(start)[None], path.points]), path.cost, dict(path.meta, escape=escape))
 
 
 def nearest_free(costmap, xy: tuple[float, float], radius: float) -> tuple[float, float] | None:
@@ -105,18 +122,8 @@ class PlanPath(MissionBehaviour):
         self._checked.forget()
         goal = goal_on_map(costmap.geometry, tuple(services.mission.goal.position),
                            services.footprint_radius + costmap.geometry.resolution)
-        label = f"path planner {services.mission.plugins.path_planner.use!r}"
         try:
-            try:
-                path = services.calls.call(label, services.path_planner.plan, costmap, start, goal)
-            except StartBlockedError:
-                # the robot stands on a lethal cell (an inflated margin, a region that just turned
-                # lethal): leave by the nearest free cell, as Nav2 clears the robot's footprint
-                escape = nearest_free(costmap, start, services.footprint_radius + ESCAPE_SEARCH_M)
-                if escape is None:
-                    raise
-                path = services.calls.call(label, services.path_planner.plan, costmap, escape, goal)
-                path = Path(np.vstack([np.asarray(start)[None], path.points]), path.cost, dict(path.meta, escape=escape))
+            path = plan_leaving_lethal(services, costmap, start, goal)
         except NoPathError as exc:
             services.log.no_path_reason = str(exc) or type(exc).__name__
             self.bb.path = None

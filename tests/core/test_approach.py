@@ -20,11 +20,11 @@ RES = 0.05
 POINT = (2.0, 1.0)
 
 
-def _approach(robot_xy, stand):
+def _approach(robot_xy, stand, costmap=None):
     mission = make_mission((0.0, 0.0, 4.0, 2.0), goal=(3.5, 1.0), probing={"reach": [0.4, 0.7]})
     rig = FakeRig((*robot_xy, 0.0))
-    services = make_services(make_costmap(bounds=(0.0, 0.0, 4.0, 2.0), resolution=RES), rig=rig, mission=mission,
-                             path_planner=DijkstraPlanner())
+    costmap = costmap if costmap is not None else make_costmap(bounds=(0.0, 0.0, 4.0, 2.0), resolution=RES)
+    services = make_services(costmap, rig=rig, mission=mission, path_planner=DijkstraPlanner())
     context = make_context(services)
     behaviour = build_behaviour("approach", context=context)
     write(context, target=ProbeTarget(point=POINT, stand=stand,
@@ -53,3 +53,17 @@ def test_on_the_way_to_its_stand_it_walks():
     approach, rig = _approach((0.5, 1.0), (1.45, 1.0))  # 1.5 m from the point
     assert approach.update() == py_trees.common.Status.RUNNING
     assert rig.command is not None and rig.command[0] > 0.0
+
+
+def test_standing_on_a_lethal_cell_it_leaves_by_the_nearest_free_one_as_plan_path_does():
+    """The robot at (0.525, 1.025) stands in cell (10, 20), made lethal with its 3 x 3
+    neighbourhood (an inflated margin grown under it); the nearest free cell centre is two cells
+    along, 0.1 m off (within the 0.3 + 0.3 m search). The approach plans from there (its path
+    starts where the robot stands) and walks, instead of failing "start lies in a lethal cell"."""
+    cost = np.ones((80, 40), dtype=np.float32)
+    cost[9:12, 19:22] = np.inf
+    costmap = make_costmap(cost, bounds=(0.0, 0.0, 4.0, 2.0), resolution=RES)
+    approach, rig = _approach((0.525, 1.025), (1.45, 1.0), costmap)
+    assert approach.update() == py_trees.common.Status.RUNNING, approach.feedback_message
+    assert approach._path[0] == pytest.approx((0.525, 1.025))
+    assert np.linalg.norm(np.asarray(approach._path[1]) - (0.525, 1.025)) == pytest.approx(0.1)
