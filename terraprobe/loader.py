@@ -25,11 +25,12 @@ from terraprobe.components import rig_sections, segmenter_classes, validate_para
 from terraprobe.diagnostics import Locator, Problem, describe, dotted, model_at, pydantic_problems
 from terraprobe.errors import MissionError
 from terraprobe.schema import Mission, Plugins, RigSections
-from terraprobe.trees import validate_tree
+from terraprobe.trees import check_tree, validate_tree
 from terraprobe.yaml_safe import YamlProblem, load_yaml
 
 if TYPE_CHECKING:
     from terraprobe.plugin_manager import Registry
+    from terraprobe.tree_model import TreeNode
 
 __all__ = ["Locator", "LoadedMission", "Problem", "bundled_missions", "dotted", "find_mission", "load_mission",
            "load_mission_text", "mission_dir", "model_at"]
@@ -40,12 +41,14 @@ PLUGIN_KINDS: tuple[str, ...] = tuple(Plugins.model_fields)
 
 @dataclass
 class LoadedMission:
-    """A validated mission plus where it came from."""
+    """A validated mission plus where it came from; ``tree`` is its tree parsed into the typed
+    model (:mod:`terraprobe.tree_model`) when it was checked against a registry, else None."""
 
     mission: Mission
     source: str
     data: dict[str, Any]
     locator: Locator
+    tree: "TreeNode | None" = None
 
 
 # --------------------------------------------------------------------------- finding missions
@@ -279,7 +282,7 @@ def plugin_problems(mission: Mission, registry: "Registry", locator: Locator) ->
 
 
 def tree_problems(mission: Mission, registry: "Registry", locator: Locator) -> list[Problem]:
-
+    """Every problem of the mission's ``tree:`` (syntax and registered names)."""
     return validate_tree(mission.tree, registry, locator, ("tree",))
 
 
@@ -347,9 +350,11 @@ def load_mission_text(
     except RecursionError:
         raise MissionError([locator.problem((), "document too deeply nested; refused")]) from None
     problems = cross_checks(mission, locator, lookup)
+    tree = None
     if registry is not None:
         problems += plugin_problems(mission, registry, locator)
-        problems += tree_problems(mission, registry, locator)
+        tree, tree_problems_found = check_tree(mission.tree, registry, locator, ("tree",))
+        problems += tree_problems_found
     if problems:
         raise MissionError(problems)
-    return LoadedMission(mission, source, data, locator)
+    return LoadedMission(mission, source, data, locator, tree)

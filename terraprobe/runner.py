@@ -181,7 +181,8 @@ class MissionRunner:
             **made,
         )
         context.services = self.services
-        root = build_tree(mission.tree, self.registry, context)
+        # the tree the loader parsed and checked, or (a mission loaded without a registry) its syntax
+        root = build_tree(self.loaded.tree if self.loaded.tree is not None else mission.tree, self.registry, context)
         self.services.safety.policy = tree_safety_policy(root)
         for node in root.iterate():
             if not isinstance(node, (py_trees.composites.Composite, py_trees.decorators.Decorator)):

@@ -39,9 +39,18 @@ _STATUS_MAPS: dict[type, type[py_trees.decorators.Decorator]] = {
 }
 
 
+def check_tree(node: Any, registry: "Registry", locator: Locator,
+               loc: Sequence[str | int] = TOP) -> tuple[TreeNode | None, list[Problem]]:
+    """Parse a tree node and check its names: ``(typed tree, [])``, or ``(None, problems)``
+    with every problem, each located at its key path. The typed tree is what :func:`build_tree`
+    builds from, so a mission's tree is parsed once."""
+    node, problems = _validated(node, registry, locator, tuple(loc), ())
+    return (None, problems) if problems else (node, [])
+
+
 def validate_tree(node: Any, registry: "Registry", locator: Locator, loc: Sequence[str | int] = TOP) -> list[Problem]:
     """Every problem in a tree node (recursively), each located at its key path."""
-    return _validated(node, registry, locator, tuple(loc), ())[1]
+    return check_tree(node, registry, locator, loc)[1]
 
 
 def _validated(raw: Any, registry: "Registry", locator: Locator, loc: Loc, stack: tuple[str, ...]) -> tuple[TreeNode | None, list[Problem]]:

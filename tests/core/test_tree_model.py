@@ -208,3 +208,18 @@ def test_a_parsed_tree_builds_like_its_syntax():
 def test_building_malformed_syntax_raises_with_its_problems():
     with pytest.raises(MissionError, match=r"tree.children: expected a non-empty list of nodes, found \[\]"):
         build_tree({"sequence": "s", "children": []}, registry(), PluginContext(mission=None))
+
+
+def test_a_loaded_mission_carries_its_tree_parsed_once():
+    """The loader parses and checks ``tree:`` against the registry and keeps the typed tree; the
+    runner builds from it (a second parse would be a second source of truth)."""
+    from terraprobe.loader import load_mission
+    from terraprobe.plugin_manager import load_registry
+    from terraprobe.tree_model import Ref, SequenceNode
+
+    registry = load_registry(autoload=False)
+    loaded = load_mission("plants-on-soft-soil", ["tree={sequence: walk, children: [perceive, plan-path, follow-path]}"], registry)
+    assert isinstance(loaded.tree, SequenceNode) and loaded.tree.label == "walk" and loaded.tree.memory is True
+    assert all(isinstance(c, Ref) for c in loaded.tree.children)
+    assert [c.name for c in loaded.tree.children] == ["perceive", "plan-path", "follow-path"]
+    assert load_mission("plants-on-soft-soil").tree is None  # no registry: nothing was checked
