@@ -181,7 +181,7 @@ class ResultStore:
 def _child(spec: RunSpec, conn, dump_path: str) -> None:
     import faulthandler
 
-    # the run's own prints (pybullet's banner, the rig's caveats) go to its folder, not over the bar
+    # the run's own prints (pybullet's banner, warnings) go to its folder, not over the bar
     if spec.out_dir is not None:
         os.makedirs(spec.out_dir, exist_ok=True)
         log = os.open(os.path.join(spec.out_dir, "run.log"), os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)

@@ -30,7 +30,6 @@ estimate ``m g / 2`` (two feet carry a trot).
 
 from __future__ import annotations
 
-import logging
 import math
 import shutil
 from collections import deque
@@ -166,14 +165,6 @@ class PybulletRig(Rig):
             self._stream.capture(0.0, self.camera_pose())
         self._capture_period = 1.0 / prm.camera_hz
         self._next_capture = self._capture_period
-        #: Human-readable caveats about this mission on this robot (also logged).
-        self.caveats: list[str] = []
-        f_hard = mission.probing.f_hard
-        if f_hard < self.peak_foot_load:
-            msg = (f"probing.f_hard = {f_hard:.0f} N is below the robot's peak foot load "
-                   f"(~{self.peak_foot_load:.0f} N): ground that carries the probe may not carry a foot")
-            self.caveats.append(msg)
-            logging.getLogger(__name__).warning(msg)
 
     # ------------------------------------------------------------------------------- clock
     @property

@@ -335,6 +335,18 @@ def _registry():
     return load_registry(autoload=False, plugins=[plugin])
 
 
+def test_the_runner_warns_when_f_hard_is_below_the_peak_foot_load(tmp_path):
+    """The paper's caveat, reported once, by the runner: the kit rig's foot carries 120 N, so
+    F_hard = 100 N (the paper's) is below it and 150 N is not."""
+    mission = tmp_path / "caveat.yaml"
+    mission.write_text("terraprobe: 1\nname: caveat\ngoal: {position: [1.0, 0.0]}\n"
+                       "plugins: {rig: {use: fake}, segmenter: {use: oracle}}\nlimits: {sim_time: 10}\n")
+    low = run_mission(mission, registry=_registry())
+    assert low["warnings"] == ["probing.f_hard = 100 N is below the robot's peak foot load 120 N: "
+                               "ground that carries the probe may still give way under a foot"]
+    assert run_mission(mission, ["probing.f_hard=150"], registry=_registry())["warnings"] == []
+
+
 def test_a_plugin_handed_to_the_registry_registers_without_installing():
     component = _registry().get("rig", "fake")
     assert component.plugin == "kit-test-rig" and component.distribution == "(not installed)"

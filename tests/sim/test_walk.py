@@ -79,12 +79,15 @@ def test_turns_with_yaw_rate():
     rig.close()
 
 
-def test_clock_and_caveat():
+def test_clock_and_peak_foot_load():
     rig = make_rig(mission())
     for _ in range(7):
         rig.step(0.03)  # not a multiple of the physics step
     assert abs(rig.time - 0.21) < 1 / 240
-    assert any("peak foot load" in c for c in rig.caveats)  # 100 N < ~123 N (paper's caveat)
+    # standing, each of four feet carries at least a quarter of the weight; the running peak
+    # of a trotting foot carries half of it: 0.5 m g, about 122 N for the 24.8 kg rig, above
+    # the paper's F_hard of 100 N (the paper's caveat, which the runner reports)
+    assert rig.peak_foot_load >= 0.5 * rig.mass * 9.81 > 100.0
     rig.close()
 
 
