@@ -58,7 +58,6 @@ __all__ = [
     "ArmTiming",
     "FakeRig",
     "FlatGroundCamera",
-    "KitServices",
     "ScriptedPatch",
     "TickRow",
     "build_behaviour",
@@ -563,25 +562,12 @@ def make_costmap(cost: np.ndarray | float = 1.0, *, bounds: Sequence[float] | No
     return Costmap(geo, grid, ~np.isfinite(grid), none, none.copy())
 
 
-@dataclass
-class KitServices(MissionServices):
-    """:class:`MissionServices` whose ``maps.costmap()`` is ``fixed_costmap`` when one is set (a
-    behaviour test that builds the planners' view by hand); everything else is the real thing."""
-
-    fixed_costmap: Costmap | None = None
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if self.fixed_costmap is not None:
-            self.maps.costmap = lambda: self.fixed_costmap  # type: ignore[method-assign]
-
-
 def make_services(costmap: Costmap | None = None, *, rig: Rig | None = None, mission: Mission | None = None,
                   seen: bool = False, segmenter: Any = None, path_planner: Any = None, probe_planner: Any = None,
-                  force_sensor: Any = None) -> KitServices:
+                  force_sensor: Any = None) -> MissionServices:
     """Mission services for a behaviour unit test.
 
-    ``costmap``: the planners' view, the test's own (:meth:`KitServices.costmap` returns it);
+    ``costmap``: the planners' view, the test's own (``services.maps.costmap()`` returns it);
     without one the services derive it from the map as in a run. ``mission``: default a
     :func:`make_mission` over the costmap's bounds and resolution (or its own default bounds).
     ``rig``: default a :class:`FakeRig` at the mission's start. ``seen``: every map cell
@@ -601,8 +587,10 @@ def make_services(costmap: Costmap | None = None, *, rig: Rig | None = None, mis
         mapper.observed[...] = True
         mapper.map["elevation"][...] = 0.0
         mapper.map["traversability"][...] = 1.0
-    services = KitServices(mission=mission, rig=rig, mapper=mapper, segmenter=segmenter, path_planner=path_planner,
-                           probe_planner=probe_planner, force_sensor=force_sensor, fixed_costmap=costmap)
+    services = MissionServices(mission=mission, rig=rig, mapper=mapper, segmenter=segmenter, path_planner=path_planner,
+                               probe_planner=probe_planner, force_sensor=force_sensor)
+    if costmap is not None:  # the planners read this one; the safety layer is still the map's
+        services.maps.costmap = lambda: costmap  # type: ignore[method-assign]
     if seen:
         services.maps.stood_on[...] = False
         services.maps.invalidate()

@@ -54,26 +54,26 @@ def test_plans_once_then_keeps_a_valid_path_until_the_period(setup):
 def test_a_lethal_cell_on_the_path_replans_at_once(setup):
     plan, services, planner, rig = setup
     plan.update()
-    services.fixed_costmap.cost[40, 18:23] = np.inf  # a wall across the row at x = 2.0 m
+    services.maps.costmap().cost[40, 18:23] = np.inf  # a wall across the row at x = 2.0 m
     rig.set_time(0.2)
     plan.update()
     assert planner.calls == 2
     cells = plan.bb.path.meta["cells"]
-    assert np.isfinite(services.fixed_costmap.cost[cells[:, 0], cells[:, 1]]).all()
+    assert np.isfinite(services.maps.costmap().cost[cells[:, 0], cells[:, 1]]).all()
 
 
 def test_a_dearer_path_replans_a_cheaper_one_does_not(setup):
     plan, services, planner, rig = setup
     plan.update()
-    services.fixed_costmap.cost[30:50, 20] = 1.05  # 5 % dearer along 1 m: within the 10 % hysteresis
+    services.maps.costmap().cost[30:50, 20] = 1.05  # 5 % dearer along 1 m: within the 10 % hysteresis
     rig.set_time(0.2)
     plan.update()
     assert planner.calls == 1
-    services.fixed_costmap.cost[30:50, 20] = 3.0  # the rest now costs 2.0 + 1.0 * 3 = 5.0 > 1.1 * 3.0
+    services.maps.costmap().cost[30:50, 20] = 3.0  # the rest now costs 2.0 + 1.0 * 3 = 5.0 > 1.1 * 3.0
     rig.set_time(0.4)
     plan.update()
     assert planner.calls == 2
-    services.fixed_costmap.cost[...] = 1.0  # cheaper again: kept until the period
+    services.maps.costmap().cost[...] = 1.0  # cheaper again: kept until the period
     rig.set_time(0.6)
     plan.update()
     assert planner.calls == 2
