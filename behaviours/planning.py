@@ -18,15 +18,25 @@ def plan_leaving_lethal(services, costmap, start: tuple[float, float], goal: tup
     on a lethal cell (an inflated margin, a region that just turned lethal) leaves by the nearest
     free cell within the footprint radius plus :data:`ESCAPE_SEARCH_M`, as Nav2 clears the
     robot's footprint; the path then starts where it stands. Raises the planner's NoPathError
-    (StartBlockedError when no free cell is that near) and PluginCallError."""
+    (StartBlockedError when no free cell is that near), and PluginCallError when the planner
+    raises, hangs or returns anything but a non-empty, finite Path."""
     label = f"path planner {services.mission.plugins.path_planner.use!r}"
+
+    def plan(origin: tuple[float, float]) -> Path:
+        path = services.calls.call(label, services.path_planner.plan, costmap, origin, goal)
+        if not isinstance(path, Path) or len(path.points) == 0:
+            raise PluginCallError(f"{label} returned {type(path).__name__}, expected a non-empty Path")
+        if not np.all(np.isfinite(path.points)):
+            raise PluginCallError(f"{label} returned a path with non-finite points")
+        return path
+
     try:
-        return services.calls.call(label, services.path_planner.plan, costmap, start, goal)
+        return plan(start)
     except StartBlockedError:
         escape = nearest_free(costmap, start, services.footprint_radius + ESCAPE_SEARCH_M)
         if escape is None:
             raise
-        path = services.calls.call(label, services.path_planner.plan, costmap, escape, goal)
+        path = plan(escape)
         return Path(np.vstack([np.asarray(start)[None], path.points]), path.cost, dict(path.meta, escape=escape))
 
 
@@ -132,10 +142,6 @@ class PlanPath(MissionBehaviour):
             return self.fail(f"no path: {services.log.no_path_reason}")
         except PluginCallError as exc:
             return self.plugin_failed(exc)
-        if not isinstance(path, Path) or len(path.points) == 0:
-            return self.plugin_failed(PluginCallError(f"{label} returned {type(path).__name__}, expected a non-empty Path"))
-        if not np.all(np.isfinite(path.points)):
-            return self.plugin_failed(PluginCallError(f"{label} returned a path with non-finite points"))
         services.log.no_path_reason = None
         path = self._keep_previous(path, costmap, start)
         self.bb.path = path
