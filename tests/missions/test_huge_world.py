@@ -2,8 +2,9 @@
 robot and grows with what is seen (terraprobe.terrain.growth), and the rig rasterises only the
 ground around what the world holds (terraprobe.sim.world.ground_grid).
 
-The run is a subprocess of its own, so its peak resident set size (``ru_maxrss``) is the
-mission's alone, not this test process's.
+The run is a subprocess of its own, so its peak resident set size (``VmHWM`` of
+/proc/self/status, where there is one: ``ru_maxrss`` can carry the RSS of the parent that forked
+it, a test process of a gigabyte late in the suite) is the mission's alone.
 """
 
 from __future__ import annotations
@@ -35,7 +36,11 @@ runner.run()
 mem = runner.mapper.memory()
 last = runner.mapper.geometry
 report = runner.finish()
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * (1 if sys.platform == "darwin" else 1024)
+try:  # this process's own high-water mark (ru_maxrss may carry the forking parent's)
+    hwm = [l for l in Path("/proc/self/status").read_text().splitlines() if l.startswith("VmHWM:")]
+    peak = int(hwm[0].split()[1]) * 1024
+except (OSError, IndexError):
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * (1 if sys.platform == "darwin" else 1024)
 print(json.dumps({"outcome": report["outcome"], "violations": report["safety_violations"],
                   "first": [first.origin, first.shape], "last": [last.origin, last.shape],
                   "growing": runner.mapper.growth is not None, "map_bytes": mem.nbytes, "peak_rss": peak}))
