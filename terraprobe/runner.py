@@ -76,17 +76,16 @@ def tree_safety_policy(root: py_trees.behaviour.Behaviour) -> SafetyPolicy:
     ``safety_policy()`` method states what it needs, and they must agree (a tree that trusts
     vision in one follower and not in another has no one answer to what the footprint may enter).
     None of them: :class:`SafetyPolicy`'s defaults (unknown, lethal and unprobed ground refused)."""
-    stated: dict[str, SafetyPolicy] = {}
+    stated: list[tuple[str, SafetyPolicy]] = []  # by node, not name: two nodes may share one
     for node in root.iterate():
         policy = node.safety_policy() if callable(getattr(node, "safety_policy", None)) else None
         if policy is not None:
-            stated[node.name] = policy
-    distinct = {repr(p) for p in stated.values()}
-    if len(distinct) > 1:
-        said = ", ".join(f"{name!r}: {policy}" for name, policy in stated.items())
+            stated.append((node.name, policy))
+    if any(policy != stated[0][1] for _, policy in stated[1:]):
+        said = ", ".join(f"{name!r}: {policy}" for name, policy in stated)
         raise PluginError(f"tree {root.name}", "safety_policy",
                           f"its behaviours ask for different safety policies ({said}); a mission has one")
-    return next(iter(stated.values()), SafetyPolicy())
+    return stated[0][1] if stated else SafetyPolicy()
 
 
 def _checked_update(behaviour: py_trees.behaviour.Behaviour) -> Callable[[], py_trees.common.Status]:

@@ -68,6 +68,16 @@ def test_a_tree_whose_followers_disagree_on_the_policy_is_refused(registry):
         tree_safety_policy(build_tree(spec, registry, PluginContext(mission=None)))
 
 
+def test_followers_of_one_name_that_disagree_are_refused_too(registry):
+    from terraprobe.errors import PluginError
+    from terraprobe.runner import tree_safety_policy
+
+    spec = {"sequence": "both", "children": [
+        {"behaviour": "follow-path", "with": {"trust_vision": True}}, "follow-path"]}
+    with pytest.raises(PluginError, match="'follow-path': .*True.*'follow-path': .*False"):
+        tree_safety_policy(build_tree(spec, registry, PluginContext(mission=None)))
+
+
 def test_behaviours_declare_their_blackboard_keys(registry):
     root = build_tree("default", registry, PluginContext(mission=None))
     probe = next(b for b in root.iterate() if b.name == "probe")
