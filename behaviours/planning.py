@@ -206,8 +206,10 @@ def _ahead_of(path: Path, start: tuple[float, float]) -> tuple[int, np.ndarray] 
 
 
 class SelectProbePoint(MissionBehaviour):
-    """The probe planner's point for ``region`` among its cells no press speaks for yet
-    (writes ``target``); FAILURE when none fits."""
+    """The probe planner's point for ``region`` among the cells worth pressing next (writes
+    ``target``): those no press speaks for yet, ``probing.inset`` deep inside the region, or
+    ``probing.confirm_depth`` deep while an intermediate reading awaits confirmation
+    (:meth:`terraprobe.terrain.TerrainMapper.probe_candidates`); FAILURE when none fits."""
 
     reads = ("region",)
     writes = ("target",)
@@ -217,9 +219,11 @@ class SelectProbePoint(MissionBehaviour):
         rid = self.current_region()
         if rid is None:
             return self.fail("no region to probe")
-        cells = services.mapper.map.geometry.cell_to_world(services.mapper.unprobed_cells(rid))
-        if len(cells) == 0:
+        if len(services.mapper.unprobed_cells(rid)) == 0:
             return self.fail(f"region {rid}: every cell already probed")
+        cells = services.mapper.map.geometry.cell_to_world(services.mapper.probe_candidates(rid))
+        if len(cells) == 0:
+            return self.fail(f"region {rid}: no cell left deep enough to confirm its intermediate reading")
         reach = tuple(services.mission.probing.reach)
         label = f"probe planner {services.mission.plugins.probe_planner.use!r}"
         try:

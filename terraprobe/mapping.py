@@ -42,6 +42,8 @@ def mapper_config(mission: Mission) -> MapperConfig:
         probe_coverage=mission.probing.coverage,
         spread_confidence=mission.probing.spread_confidence,
         intermediate_coverage=mission.probing.intermediate_coverage,
+        probe_inset=mission.probing.inset,
+        confirm_depth=mission.probing.confirm_depth,
     )
 
 

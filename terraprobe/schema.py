@@ -114,6 +114,13 @@ class Probing(Strict):
     #: until a second press within coverage agrees with it (within 0.2); null: its whole
     #: coverage at once, with what it read
     intermediate_coverage: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] | None = 0.5
+    #: m: probe points lie at least this deep inside their region (its border is where cover and
+    #: ground need not agree)
+    inset: Annotated[float, Field(ge=0, le=2, allow_inf_nan=False)] = 0.15
+    #: m: an intermediate reading is confirmed only by an agreeing press of which one lies at
+    #: least this deep inside the region (or as deep as it goes), and the follow-up press is
+    #: chosen that deep; null: any agreeing press confirms
+    confirm_depth: Annotated[float, Field(gt=0, le=2, allow_inf_nan=False)] | None = 0.25
 
     @field_validator("reach")
     @classmethod

@@ -60,10 +60,11 @@ class NearestParams(BaseModel):
     )
     """Directions of the stand rays (deg), relative to the ray from the point toward the robot
     (0 first: the cheap, natural choice; the others find a stand when that side is blocked)."""
-    inset: float = Field(default=0.15, ge=0, le=2.0)
-    """Probe at least this far inside the region (m): its border is where the cover's edge and the
-    ground's edge need not agree, so a probe there may read the neighbouring ground. Regions too
-    thin for the inset are probed anywhere."""
+    inset: float = Field(default=0.0, ge=0, le=2.0)
+    """Probe at least this far inside the cells given (m; sets too thin for it are probed
+    anywhere). 0 by default: the ``select-probe-point`` behaviour already passes only the cells
+    worth pressing, ``probing.inset`` (0.15 m) deep inside the region, or ``probing.confirm_depth``
+    deep for a follow-up press; an inset here would stack on that."""
     metric: Literal["euclidean", "path"] = "euclidean"
     """``euclidean``: the point nearest the robot (paper); ``path``: the stand cheapest to reach."""
 

@@ -30,6 +30,18 @@ INTERMEDIATE_COVERAGE_M: float = 0.5
 #: C at or below which a press reads firm ground: it speaks for its whole coverage at once.
 FIRM_BELOW: float = 0.2
 
+#: m: probe points are chosen at least this far inside their region (from a cell's centre to the
+#: nearest cell outside it): its border is where the cover's edge and the ground's edge need
+#: not agree, so a press there may read the neighbouring ground.
+PROBE_INSET_M: float = 0.15
+
+#: m: an intermediate reading is confirmed only by an agreeing press of which one is at least
+#: this deep inside the region (or as deep as the region goes): a press a tenth of a metre inside
+#: a pit's or a crust's edge reads 30-50 N off the rim, and a second one beside it agrees. The
+#: follow-up press is chosen this deep. 0.25 m leaves a stand: the reference arm reaches 0.7 m,
+#: and the stand keeps its 0.35 m footprint off the region.
+CONFIRM_DEPTH_M: float = 0.25
+
 #: Fused class probability at or above which a region's cell is confidently its class: a press
 #: that finds lethal ground speaks, beyond its coverage, only for such cells joined to the
 #: pressed ground through such cells. The segmenters' false positives that join a region at
@@ -70,7 +82,10 @@ class MapperConfig:
     ``intermediate_coverage`` (m: how far a press whose C is neither firm, at most
     :data:`FIRM_BELOW`, nor lethal speaks, as lethal, until a second press within
     ``probe_coverage`` agrees with it, :data:`INTERMEDIATE_COVERAGE_M`; None: its whole
-    coverage at once, with what it read)."""
+    coverage at once, with what it read) and ``probe_inset`` (m: probe points lie at least this
+    deep inside their region, :data:`PROBE_INSET_M`) and ``confirm_depth`` (m: how deep one of two
+    agreeing presses must be for them to confirm an intermediate reading, and how deep the
+    follow-up press is chosen, :data:`CONFIRM_DEPTH_M`; None: any agreeing press confirms)."""
 
     semantic_traversability: Mapping[str, float] = field(
         default_factory=lambda: MappingProxyType({"plants": 0.8, "water": 0.3}))
@@ -81,3 +96,5 @@ class MapperConfig:
     probe_coverage: float | None = PROBE_COVERAGE_M
     spread_confidence: float | None = SPREAD_CONFIDENCE
     intermediate_coverage: float | None = INTERMEDIATE_COVERAGE_M
+    probe_inset: float = PROBE_INSET_M
+    confirm_depth: float | None = CONFIRM_DEPTH_M

@@ -326,8 +326,9 @@ class TerrainMapper:
         if not target.any():
             return
         worst = np.full(box.shape, np.nan, dtype=np.float32)
+        depths = self._press_depths(r.id, r.probes)
         for k, (x, y, c) in enumerate(r.probes):
-            reach = self._reach(r.probes, k)
+            reach = self._reach(r.probes, k, depths)
             near = target & self._within_coverage(box, (x, y), reach)
             if self._doubtful(c) and reach < float(self.config.probe_coverage):
                 c = max(c, 1.0 - self.config.lethal_below)  # doubt is not walkable: lethal until confirmed
@@ -370,19 +371,63 @@ class TerrainMapper:
         return (self.config.intermediate_coverage is not None and c > FIRM_BELOW
                 and 1.0 - c > self.config.lethal_below)
 
-    def _reach(self, probes: list, k: int) -> float:
+    def _reach(self, probes: list, k: int, depths: list[float]) -> float:
         """How far (m) press ``k`` of ``probes`` speaks: ``probe_coverage`` when its C is firm
         (at most :data:`FIRM_BELOW`) or lethal, or when another press within ``probe_coverage``
-        of it agrees with it (within :data:`PROBES_AGREE`); else ``intermediate_coverage``."""
+        of it agrees with it (within :data:`PROBES_AGREE`) and one of the two is deep enough
+        (``depths``, m inside the region: :meth:`_confirms`); else ``intermediate_coverage``."""
         coverage, doubt = float(self.config.probe_coverage), self.config.intermediate_coverage
         x, y, c = probes[k]
         if doubt is None or c <= FIRM_BELOW or 1.0 - c <= self.config.lethal_below:
             return coverage
         for j, other in enumerate(probes):
             if j != k and other is not None and math.hypot(other[0] - x, other[1] - y) <= coverage \
-                    and abs(other[2] - c) <= PROBES_AGREE:
+                    and abs(other[2] - c) <= PROBES_AGREE and self._confirms(max(depths[k], depths[j]), depths):
                 return coverage
         return min(float(doubt), coverage)
+
+    def _confirms(self, depth: float, depths: list[float]) -> bool:
+        """Whether a pair of agreeing presses whose deeper one lies ``depth`` m inside the region
+        confirms an intermediate reading: ``confirm_depth`` or deeper, or as deep as the region
+        goes (``depths[-1]`` holds its deepest cell's depth, :meth:`_press_depths`)."""
+        need = self.config.confirm_depth
+        return need is None or depth >= min(float(need), depths[-1]) - 1e-9
+
+    def region_depth(self, region_id: int) -> tuple[Box, np.ndarray]:
+        """The region's box and, per cell of it, how deep the cell lies inside the region (m:
+        from its centre to the nearest cell centre outside the region; 0 outside it)."""
+        box, cells = self.regions.mask(region_id)
+        if box.empty:
+            return box, np.zeros(box.shape, dtype=np.float64)
+        depth = ndimage.distance_transform_edt(np.pad(cells, 1))[1:-1, 1:-1]
+        return box, depth * self.geometry.resolution
+
+    def _press_depths(self, region_id: int, probes: list) -> list[float]:
+        """How deep (m) each press of ``probes`` lies inside region ``region_id`` now, then the
+        depth of the region's deepest cell (m); zeros when ``confirm_depth`` is None (unused)."""
+        if self.config.confirm_depth is None:
+            return [0.0] * (len(probes) + 1)
+        box, depth = self.region_depth(region_id)
+        out = []
+        for p in probes:
+            ij = None if p is None else self.geometry.world_to_cell(np.array([[p[0], p[1]]]))[0]
+            inside = ij is not None and box.i0 <= ij[0] < box.i1 and box.j0 <= ij[1] < box.j1
+            out.append(float(depth[ij[0] - box.i0, ij[1] - box.j0]) if inside else 0.0)
+        return out + [float(depth.max()) if depth.size else 0.0]
+
+    def needs_deep_press(self, region_id: int) -> bool:
+        """Whether region ``region_id`` holds an intermediate reading that no press has confirmed
+        (:meth:`_reach`) and that only a deep press can confirm (it lies shallower than
+        ``confirm_depth`` itself): its next press should be a deep one."""
+        r = self.regions.region(region_id)
+        probes = [p for p in r.probes if p is not None]
+        if (self.config.probe_coverage is None or self.config.confirm_depth is None
+                or not any(self._doubtful(p[2]) for p in probes)):
+            return False
+        depths = self._press_depths(region_id, probes)
+        coverage = float(self.config.probe_coverage)
+        waiting = [k for k, p in enumerate(probes) if self._doubtful(p[2]) and self._reach(probes, k, depths) < coverage]
+        return bool(waiting) and not any(self._confirms(depths[k], depths) for k in waiting)
 
     def _within_coverage(self, box: Box, at: tuple[float, float], radius: float | None = None) -> np.ndarray:
         """Bool over ``box``: cell centres within ``radius`` (m; default ``probe_coverage``) of
@@ -448,7 +493,8 @@ class TerrainMapper:
         else:
             at = (float(at[0]), float(at[1]))
             probes = [p for p in r.probes if p is not None] + [(at[0], at[1], c)]
-            near = cells & self._within_coverage(box, at, self._reach(probes, len(probes) - 1))
+            reach = self._reach(probes, len(probes) - 1, self._press_depths(region_id, probes))
+            near = cells & self._within_coverage(box, at, reach)
             press_cells(coll, cvar, near, c)
             # with an intermediate reading in the region its cells are worked out afresh from
             # all the presses after set_probe below (doubt, until confirmed, reads as lethal)
@@ -478,6 +524,22 @@ class TerrainMapper:
         """(N, 2) int indices of the cells of region ``region_id`` no press speaks for."""
         ij = self.regions.cell_indices(region_id)
         return ij[~np.isfinite(self.map["collapsibility"][ij[:, 0], ij[:, 1]])]
+
+    def probe_candidates(self, region_id: int) -> np.ndarray:
+        """(N, 2) int indices of the cells of region ``region_id`` worth pressing next: those no
+        press speaks for, at least ``probe_inset`` m deep inside the region (all of them when
+        none is that deep); while an intermediate reading awaits a deep press
+        (:meth:`needs_deep_press`), only those ``confirm_depth`` deep (or as deep as the region
+        goes): a shallower press could not confirm it. Empty when there is none."""
+        ij = self.unprobed_cells(region_id)
+        if len(ij) == 0:
+            return ij
+        box, depth = self.region_depth(region_id)
+        d = depth[ij[:, 0] - box.i0, ij[:, 1] - box.j0]
+        if self.needs_deep_press(region_id):
+            return ij[d >= min(float(self.config.confirm_depth), float(depth.max())) - 1e-9]
+        deep = d >= self.config.probe_inset - 1e-9
+        return ij[deep] if deep.any() else ij
 
     # --- outputs -----------------------------------------------------------------------------
     def costmap(self, footprint_radius_m: float) -> Costmap:

@@ -43,9 +43,9 @@ def test_downsample_keeps_one_member_per_voxel():
 
 def test_inset_probes_inside_the_border():
     cm, cells = setup()
-    target = NearestProbePlanner(NearestParams(footprint_radius=0.35)).plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
+    target = NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15)).plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
     px, py = target.point
-    # the region starts at x = 3.0; the default inset keeps the point > 0.15 m inside it, and the
+    # the region starts at x = 3.0; an inset of 0.15 m keeps the point > 0.15 m inside it, and the
     # nearest such down-sampled point is within one 0.2 m voxel of that depth
     assert 3.15 < px <= 3.15 + 0.2 + 1e-9 and abs(py) <= 0.15
 
@@ -70,7 +70,7 @@ def test_robot_already_in_reach_stays_put():
     cm, cells = setup()
     # the nearest point is (3.175, -0.075): 0.679 m from (2.5, 0), inside [0.4, 0.8] less the
     # 0.03 m margins
-    target = NearestProbePlanner(NearestParams(footprint_radius=0.35)).plan(cells, (2.5, 0.0), (0.4, 0.8), cm)
+    target = NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15)).plan(cells, (2.5, 0.0), (0.4, 0.8), cm)
     assert target.distance == pytest.approx(0.0)
     assert target.stand == pytest.approx((2.5, 0.0))
 
@@ -78,7 +78,7 @@ def test_robot_already_in_reach_stays_put():
 def test_a_stand_on_the_edge_of_reach_moves_inside_it_to_a_cell_centre():
     cm, cells = setup()
     # from (2.4, 0) the point is 0.779 m away: in reach, but only 2.1 cm inside it
-    target = NearestProbePlanner(NearestParams(footprint_radius=0.35)).plan(cells, (2.4, 0.0), (0.4, 0.8), cm)
+    target = NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15)).plan(cells, (2.4, 0.0), (0.4, 0.8), cm)
     sx, sy = target.stand
     d = np.hypot(target.point[0] - sx, target.point[1] - sy)
     assert 0.43 - 1e-9 <= d <= 0.77 + 1e-9 and target.distance > 0.0
@@ -86,7 +86,7 @@ def test_a_stand_on_the_edge_of_reach_moves_inside_it_to_a_cell_centre():
     ij = cm.geometry.world_to_cell(np.array([[sx, sy]]))
     assert cm.geometry.cell_to_world(ij)[0] == pytest.approx((sx, sy))
     # without the margins the robot stays on the edge
-    edge = NearestProbePlanner(NearestParams(footprint_radius=0.35, stand_margin=0.0)).plan(cells, (2.4, 0.0), (0.4, 0.8), cm)
+    edge = NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15, stand_margin=0.0)).plan(cells, (2.4, 0.0), (0.4, 0.8), cm)
     assert edge.stand == pytest.approx((2.4, 0.0))
 
 
@@ -94,7 +94,7 @@ def test_blocked_side_uses_another_side():
     cost = world()
     cost[:56, :] = np.inf  # lethal up to x = 2.8: the robot's side of the region is blocked
     cm, cells = setup(cost=cost)
-    target = NearestProbePlanner(NearestParams(footprint_radius=0.35)).plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
+    target = NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15)).plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
     sx, sy = target.stand
     # stand cells are checked at their centres: allow half a cell of rounding
     assert sx >= 2.8 + 0.35 - RES
@@ -110,12 +110,12 @@ def test_unreachable_region_raises():
     lethal[np.asarray(cm.questionable)] = 1.0  # the region itself is fine, everything around lethal
     cm2 = make_costmap(lethal, resolution=RES, origin=(0.0, -2.0), questionable=cm.questionable)
     with pytest.raises(NoProbePointError, match="standable"):
-        NearestProbePlanner(NearestParams(footprint_radius=0.35)).plan(cells, (0.5, 0.0), (0.4, 0.8), cm2)
+        NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15)).plan(cells, (0.5, 0.0), (0.4, 0.8), cm2)
 
 
 def test_big_region_interior_only_edge_points_reachable():
     cm, cells = setup(x0=3.0, x1=8.0, y0=-1.5, y1=1.5)
-    target = NearestProbePlanner(NearestParams(footprint_radius=0.35)).plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
+    target = NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15)).plan(cells, (1.0, 0.0), (0.4, 0.8), cm)
     assert target.point[0] < 3.0 + 0.8 - 0.35 + 0.2  # reach minus footprint, plus a voxel
 
 
@@ -125,16 +125,16 @@ def test_unknown_ground_is_not_standable():
     unknown = np.zeros(cost.shape, bool)
     unknown[:58, :] = True  # nothing observed up to x = 2.9
     cm2 = make_costmap(cost, resolution=RES, origin=(0.0, -2.0), unknown=unknown, questionable=cm.questionable)
-    target = NearestProbePlanner(NearestParams(footprint_radius=0.35)).plan(cells, (1.0, 0.0), (0.4, 0.8), cm2)
+    target = NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15)).plan(cells, (1.0, 0.0), (0.4, 0.8), cm2)
     assert target.stand[0] >= 2.9 + 0.35 - 1e-9 or abs(target.stand[1]) > 0.85
 
 
 def test_empty_region_and_bad_reach():
     cm, cells = setup()
     with pytest.raises(NoProbePointError):
-        NearestProbePlanner(NearestParams(footprint_radius=0.35)).plan(np.zeros((0, 2)), (1.0, 0.0), (0.4, 0.8), cm)
+        NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15)).plan(np.zeros((0, 2)), (1.0, 0.0), (0.4, 0.8), cm)
     with pytest.raises(ValueError):
-        NearestProbePlanner(NearestParams(footprint_radius=0.35)).plan(cells, (1.0, 0.0), (0.8, 0.4), cm)
+        NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15)).plan(cells, (1.0, 0.0), (0.8, 0.4), cm)
 
 
 def test_path_metric_avoids_points_behind_a_wall():
@@ -143,8 +143,8 @@ def test_path_metric_avoids_points_behind_a_wall():
     cost[40:44, :68] = np.inf
     cm, cells = setup(x0=2.6, x1=3.6, y0=-1.6, y1=1.0, cost=cost)
     robot = (1.0, -1.2)
-    euclid = NearestProbePlanner(NearestParams(footprint_radius=0.35)).plan(cells, robot, (0.4, 0.8), cm)
-    path = NearestProbePlanner(NearestParams(footprint_radius=0.35, metric="path")).plan(cells, robot, (0.4, 0.8), cm)
+    euclid = NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15)).plan(cells, robot, (0.4, 0.8), cm)
+    path = NearestProbePlanner(NearestParams(footprint_radius=0.35, inset=0.15, metric="path")).plan(cells, robot, (0.4, 0.8), cm)
     assert euclid.point != path.point
     assert path.point[1] > euclid.point[1]  # toward the wall's open end
 
@@ -157,3 +157,5 @@ def test_params_validate():
     with pytest.raises(pydantic.ValidationError):
         NearestParams(radius=0.3)
     assert NearestParams().spacing == 0.2 and NearestParams().footprint_radius is None
+    # the behaviour passes cells already probing.inset deep: the planner adds none of its own
+    assert NearestParams().inset == 0.0

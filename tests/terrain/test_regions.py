@@ -284,6 +284,68 @@ def test_an_intermediate_reading_is_doubt_until_a_second_press_agrees():
     assert mapper.map["collapsibility"][30, 9] == pytest.approx(0.5)
 
 
+def test_agreeing_presses_at_the_edge_confirm_nothing_until_one_lies_deep():
+    """Two presses 0.15 m inside the strip's edge (cell j = 2: its centre 3 cells from the
+    outside cell j = -1) read 0.5 and 0.55: they agree, but both lie shallower than
+    ``confirm_depth`` (0.25 m), where a pit's rim reads half the force: doubt, each for its 0.5 m.
+    The next press must lie 0.25 m deep (cells j = 4..15 and i = 4..55 of the 1 m x 3 m region);
+    one there that agrees (0.6, at 0.5 m depth) confirms all three."""
+    mapper, codes = _band_mapper(2.0)
+    (rid,) = mapper.regions.ids()
+    coll = mapper.map["collapsibility"]
+    mapper.apply_probe(rid, 0.5, at=(0.5, 0.1))
+    mapper.apply_probe(rid, 0.55, at=(1.5, 0.1))
+    # (2.025, 0.475): 0.645 m from the second press, beyond its 0.5 m: not confirmed, unknown
+    assert np.isnan(coll[40, 9])
+    assert coll[20, 2] == pytest.approx(0.8)  # (1.025, 0.125): 0.475 m from both, doubt: lethal
+    assert mapper.needs_deep_press(rid)
+    ij = mapper.probe_candidates(rid)
+    assert len(ij) and (ij[:, 1] >= 4).all() and (ij[:, 1] <= 15).all()
+    assert (ij[:, 0] >= 4).all() and (ij[:, 0] <= 55).all()
+    assert not np.isfinite(coll[ij[:, 0], ij[:, 1]]).any()
+    mapper.apply_probe(rid, 0.6, at=(2.0, 0.5))  # 1.55 m from the first, 0.64 from the second
+    assert not mapper.needs_deep_press(rid)
+    assert coll[40, 9] == pytest.approx(0.6) and coll[20, 2] == pytest.approx(0.6)
+    assert coll[0, 0] == pytest.approx(0.55)  # (0.025, 0.025): 2.03 m from the deep press, beyond its 2 m
+    # without the depth rule the two edge presses confirm each other at once
+    from terraprobe.terrain.config import MapperConfig
+
+    mapper = TerrainMapper(mapper.geometry, MapperConfig(confirm_depth=None))
+    mapper.map["semantic/plants"][...] = 1.0
+    mapper.relabel(codes, Box(0, 120, 0, 20))
+    mapper.apply_probe(rid, 0.5, at=(0.5, 0.1))
+    mapper.apply_probe(rid, 0.55, at=(1.5, 0.1))
+    assert mapper.map["collapsibility"][40, 9] == pytest.approx(0.55) and not mapper.needs_deep_press(rid)
+
+
+def test_in_a_region_thinner_than_confirm_depth_its_deepest_cells_confirm():
+    """A 0.3 m wide strip (cells j = 0..5) is at most 3 cells (0.15 m) deep: a press in its
+    deepest cells (j = 2, 3, which are also the only ones ``probe_inset`` deep) is as deep as the
+    region goes, so it needs no deeper one, and an agreeing press confirms it."""
+    mapper, codes = _band_mapper(2.0)
+    codes[:, 6:] = 0
+    mapper.relabel(codes, Box(0, 120, 0, 20))
+    (rid,) = mapper.regions.ids()
+    mapper.apply_probe(rid, 0.5, at=(0.5, 0.125))
+    assert not mapper.needs_deep_press(rid)
+    assert np.isnan(mapper.map["collapsibility"][40, 3])  # (2.025, 0.175): not confirmed yet
+    ij = mapper.probe_candidates(rid)
+    assert len(ij) and set(ij[:, 1]) == {2, 3}
+    mapper.apply_probe(rid, 0.55, at=(1.5, 0.175))
+    assert mapper.map["collapsibility"][40, 3] == pytest.approx(0.55) and not mapper.needs_deep_press(rid)
+
+
+def test_probe_candidates_lie_probe_inset_deep():
+    """Before any press, the candidates are the cells at least ``probe_inset`` (0.15 m: 3 cells
+    from their centre to the nearest outside cell's) inside the region: j = 2..17 across the 1 m
+    strip, i = 2..57 along its 3 m."""
+    mapper, _ = _band_mapper(2.0)
+    (rid,) = mapper.regions.ids()
+    ij = mapper.probe_candidates(rid)
+    assert ij[:, 1].min() == 2 and ij[:, 1].max() == 17 and ij[:, 0].min() == 2 and ij[:, 0].max() == 57
+    assert len(ij) == 56 * 16
+
+
 def test_a_firm_press_confirms_no_intermediate_one():
     mapper, codes = _band_mapper(2.0)
     (rid,) = mapper.regions.ids()
