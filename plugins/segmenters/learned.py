@@ -69,6 +69,19 @@ class LearnedParams(BaseModel):
     min_confidence: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.95
 
 
+def first_argmax(scores: np.ndarray) -> np.ndarray:
+    """(H, W) uint8 index of the largest of ``scores`` (K, H, W; K <= 256) per pixel, the first
+    on ties: ``scores.argmax(0)``, with one comparison per class instead of a strided reduction
+    (torch's ``argmax(0)`` on a (3, 240, 320) tensor took longer than the network)."""
+    idx = np.zeros(scores.shape[1:], dtype=np.uint8)
+    best = scores[0].copy()
+    for k in range(1, scores.shape[0]):
+        better = scores[k] > best
+        idx[better] = k
+        np.maximum(best, scores[k], out=best)
+    return idx
+
+
 def _resolve(path: str, context: Any) -> Path:
     p = Path(os.path.expanduser(path))
     if p.is_absolute() or p.exists():
@@ -158,8 +171,7 @@ class LearnedSegmenter(Segmenter):
 
     def segment(self, frame: RGBDFrame) -> Segmentation:
         logits = self.logits(frame)[0]
-        idx = logits.argmax(0).numpy().astype(np.uint8)
-        labels = self._lut[idx]
+        labels = self._lut[first_argmax(logits.numpy())]
         p = self.params
         sure = None
         if p.min_confidence > 0:

@@ -116,3 +116,23 @@ def test_unsure_pixels_are_marked_and_labels_stay_the_arg_max():
         for dj in (-1, 0, 1):
             same &= padded[1 + di:1 + di + lab.shape[0], 1 + dj:1 + dj + lab.shape[1]] == lab
     np.testing.assert_array_equal(out.sure, same & (top >= 0.95))
+
+
+def test_first_argmax_is_the_arg_max_with_the_first_class_on_ties():
+    from terraprobe.plugins.segmenters.learned import first_argmax
+
+    rng = np.random.default_rng(3)
+    scores = rng.normal(size=(3, 24, 32)).astype(np.float32)
+    scores[:, :4] = np.round(scores[:, :4])  # whole numbers: many ties
+    scores[1, 0, 0] = scores[2, 0, 0] = scores[0, 0, 0] + 1.0  # classes 1 and 2 tie: 1 wins
+    got = first_argmax(scores)
+    assert got.dtype == np.uint8 and got[0, 0] == 1
+    np.testing.assert_array_equal(got, scores.argmax(0))
+    np.testing.assert_array_equal(first_argmax(scores[:1]), np.zeros((24, 32), np.uint8))
+
+
+def test_labels_are_the_networks_arg_max():
+    frame = _frame()
+    seg = LearnedSegmenter({"boundary_px": 0, "min_confidence": 0.0})
+    idx = seg.logits(frame)[0].argmax(0).numpy()
+    np.testing.assert_array_equal(seg.segment(frame).labels, seg._lut[idx])
