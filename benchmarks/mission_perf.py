@@ -12,7 +12,8 @@ trivial ten-node py_trees tree costs several times as much right after such work
 everything on (camera at 5 Hz rendered by the rig's camera processes, segmenter, mapping,
 planning, probing, rerun recording), median of ``repeats`` runs (3); ``mission_rtf_learned`` the
 same with the learned segmenter (``plugins.segmenter.use=learned``) in place of the mission's
-``oracle``.
+``oracle``; ``mission_rtf_learned_2hz`` the learned segmenter with the camera, and so the whole
+perception (segmenting and mapping each frame), at the paper's 2 Hz (:data:`LEARNED_2HZ`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,11 @@ import time
 
 import numpy as np
 import py_trees
+
+
+#: The learned segmenter with the camera at the paper's 2 Hz: every frame is segmented and mapped,
+#: 2.5 tree ticks apart.
+LEARNED_2HZ: tuple[str, ...] = ("plugins.segmenter.use=learned", "plugins.rig.with.camera_hz=2")
 
 
 def _runner(mission: str, out_dir: str | None, record: bool, overrides: tuple[str, ...] = ()):
@@ -84,12 +90,14 @@ def mission_rtf(overrides: tuple[str, ...] = ()) -> tuple[float, str]:
 
 def run(repeats: int = 3) -> dict[str, float | str]:
     runs = [tick_overheads_ms() for _ in range(max(1, repeats))]
-    rtfs, learned, outcome, learned_outcome = [], [], "", ""
-    for _ in range(max(1, repeats)):  # alternating, so both see the same machine load
+    rtfs, learned, slow, outcome, learned_outcome, slow_outcome = [], [], [], "", "", ""
+    for _ in range(max(1, repeats)):  # alternating, so all see the same machine load
         rtf, outcome = mission_rtf()
         rtfs.append(rtf)
         rtf, learned_outcome = mission_rtf(("plugins.segmenter.use=learned",))
         learned.append(rtf)
+        rtf, slow_outcome = mission_rtf(LEARNED_2HZ)
+        slow.append(rtf)
     return {
         "tick_overhead_ms": round(float(np.median([r[0] for r in runs])), 4),
         "tick_overhead_live_ms": round(float(np.median([r[1] for r in runs])), 4),
@@ -97,6 +105,8 @@ def run(repeats: int = 3) -> dict[str, float | str]:
         "mission_outcome": outcome,
         "mission_rtf_learned": round(float(np.median(learned)), 2),
         "mission_outcome_learned": learned_outcome,
+        "mission_rtf_learned_2hz": round(float(np.median(slow)), 2),
+        "mission_outcome_learned_2hz": slow_outcome,
     }
 
 
