@@ -209,7 +209,8 @@ class SelectProbePoint(MissionBehaviour):
     """The probe planner's point for ``region`` among the cells worth pressing next (writes
     ``target``): those no press speaks for yet, ``probing.inset`` deep inside the region, or
     ``probing.confirm_depth`` deep while an intermediate reading awaits confirmation
-    (:meth:`terraprobe.terrain.TerrainMapper.probe_candidates`); FAILURE when none fits."""
+    (:meth:`terraprobe.terrain.TerrainMapper.probe_candidates`), and not avoided already;
+    FAILURE when none fits."""
 
     reads = ("region",)
     writes = ("target",)
@@ -221,9 +222,13 @@ class SelectProbePoint(MissionBehaviour):
             return self.fail("no region to probe")
         if len(services.mapper.unprobed_cells(rid)) == 0:
             return self.fail(f"region {rid}: every cell already probed")
-        cells = services.mapper.map.geometry.cell_to_world(services.mapper.probe_candidates(rid))
-        if len(cells) == 0:
-            return self.fail(f"region {rid}: no cell left deep enough to confirm its intermediate reading")
+        ij = services.mapper.probe_candidates(rid)
+        if len(ij):  # ground given up on stays given up on: a point there was tried already
+            ij = ij[~services.maps.avoided_mask()[ij[:, 0], ij[:, 1]]]
+        if len(ij) == 0:
+            return self.fail(f"region {rid}: no cell left to press (deep enough for an intermediate reading, "
+                             "not given up on)")
+        cells = services.mapper.map.geometry.cell_to_world(ij)
         reach = tuple(services.mission.probing.reach)
         label = f"probe planner {services.mission.plugins.probe_planner.use!r}"
         try:

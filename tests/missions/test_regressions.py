@@ -34,6 +34,31 @@ def test_with_the_papers_one_press_per_region_the_robot_walks_in(mission_runs):
     assert [p["region"] for p in run.report["probes"]] == ["plants-on-hard-ground"]
 
 
+def test_presses_at_a_pits_rim_do_not_confirm_each_other(mission_runs):
+    """Plants over a pit: the first press lands within 0.2 m of the edge and reads about half
+    the force of hard ground (intermediate). A second press as shallow may not confirm it, and
+    none ``probing.confirm_depth`` (0.25 m) deep is reachable from a stand beside the first
+    one's doubt: the region is given up on and walked round, never entered."""
+    run = mission_runs(str(HERE / "pit-rim-presses.yaml"))
+    report = run.report
+    assert report["outcome"] == "reached", report["reason"]
+    assert report["falls"] == [] and report["regions_entered"] == [] and report["safety_violations"] == []
+    first, *rest = [p for p in report["probes"] if p["collapsibility"] is not None]
+    assert 0.2 < first["collapsibility"] < 0.8 and first["at"][0] - 4.86 < 0.2
+    assert all(p["collapsibility"] >= 0.8 for p in rest)  # no second soft reading cleared the pit
+    assert any(e.startswith("region 1 could not be probed") for _, e in report["events"])
+    assert unmet_expectations(run.mission, report) == []
+
+
+def test_without_the_depth_rule_two_rim_presses_agree_and_the_robot_walks_in(mission_runs):
+    """The contrast, ``probing.confirm_depth: null``: a second press beside the first, as
+    shallow, agrees with it (C 0.58 and 0.46), and the robot walks into the pit."""
+    run = mission_runs(str(HERE / "pit-rim-presses.yaml"), "probing.confirm_depth=null")
+    assert run.report["outcome"] == "fell" and "covered-pit" in run.report["regions_entered"]
+    readings = [p["collapsibility"] for p in run.report["probes"] if p["collapsibility"] is not None]
+    assert len(readings) >= 2 and all(0.2 < c < 0.8 for c in readings)
+
+
 def _with_recoveries(n: int) -> str:
     """A ``tree=`` override: the default tree with ``n`` recoveries at one place."""
     import json
