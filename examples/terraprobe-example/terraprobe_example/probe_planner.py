@@ -27,8 +27,10 @@ from terraprobe.plugins_api import PluginContext, ProbePlanner, ProbeTarget
 class ClosestCellParams(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    inset: float = Field(default=0.1, ge=0, le=2.0)
-    """Press at least this far inside the region (m), where it is that deep."""
+    inset: float = Field(default=0.0, ge=0, le=2.0)
+    """Press at least this far inside the cells given (m), where they are that deep. 0: the
+    ``select-probe-point`` behaviour passes only cells ``probing.inset`` (0.15 m) deep already,
+    and an inset here would stack on it."""
     stand_clearance: float = Field(default=0.05, ge=0, le=1.0)
     """Kept clear beyond the rig's footprint radius (m): the robot stops a few cm from its stand."""
     turns_deg: list[float] = Field(default_factory=lambda: [0.0, -30.0, 30.0, -60.0, 60.0], min_length=1, max_length=36)

@@ -33,7 +33,7 @@ def planner(**params) -> ClosestCellPlanner:
 
 def test_the_nearest_cell_inside_the_inset_pressed_from_the_robots_side():
     region = cells(2.0, 3.0, -0.5, 0.5)
-    target = planner().plan(region, (0.5, 0.11), REACH, make_costmap(bounds=BOUNDS))
+    target = planner(inset=0.1).plan(region, (0.5, 0.11), REACH, make_costmap(bounds=BOUNDS))
     # cells 0.1 m inside start at x = 2.125 (2.075 is exactly 0.1 m from the outside cell at
     # 1.975, not more); the nearest to y = 0.11 is y = 0.125
     assert target.point == pytest.approx((2.125, 0.125))
@@ -44,9 +44,16 @@ def test_the_nearest_cell_inside_the_inset_pressed_from_the_robots_side():
 
 
 def test_a_one_cell_sliver_is_pressed_where_it_is():
-    target = planner().plan(cells(2.0, 2.05, 0.0, 0.05), (0.5, 0.025), REACH, make_costmap(bounds=BOUNDS))
+    target = planner(inset=0.1).plan(cells(2.0, 2.05, 0.0, 0.05), (0.5, 0.025), REACH, make_costmap(bounds=BOUNDS))
     assert target.point == pytest.approx((2.025, 0.025))  # too thin for the inset: the cell itself
     assert target.stand == pytest.approx((2.025 - 0.55, 0.025))
+
+
+def test_by_default_the_cells_given_are_pressed_where_they_are_nearest():
+    """``inset`` 0 (the behaviour passes cells 0.15 m deep already): the nearest cell itself."""
+    assert ClosestCellParams().inset == 0.0
+    target = planner().plan(cells(2.0, 3.0, -0.5, 0.5), (0.5, 0.11), REACH, make_costmap(bounds=BOUNDS))
+    assert target.point == pytest.approx((2.025, 0.125))
 
 
 def test_a_blocked_stand_turns_the_line():
