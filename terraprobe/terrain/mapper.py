@@ -326,7 +326,9 @@ class TerrainMapper:
         if not target.any():
             return
         worst = np.full(box.shape, np.nan, dtype=np.float32)
-        depths = self._press_depths(r.id, r.probes)
+        # depths matter only for an intermediate reading (_reach): spare the distance transform
+        depths = (self._press_depths(r.id, r.probes) if any(self._doubtful(p[2]) for p in r.probes)
+                  else [0.0] * (len(r.probes) + 1))
         for k, (x, y, c) in enumerate(r.probes):
             reach = self._reach(r.probes, k, depths)
             near = target & self._within_coverage(box, (x, y), reach)
