@@ -220,12 +220,12 @@ class SelectProbePoint(MissionBehaviour):
         rid = self.current_region()
         if rid is None:
             return self.fail("no region to probe")
-        if len(services.mapper.unprobed_cells(rid)) == 0:
-            return self.fail(f"region {rid}: every cell already probed")
         ij = services.mapper.probe_candidates(rid)
         if len(ij):  # ground given up on stays given up on: a point there was tried already
             ij = ij[~services.maps.avoided_mask()[ij[:, 0], ij[:, 1]]]
         if len(ij) == 0:
+            if len(services.mapper.unprobed_cells(rid)) == 0:
+                return self.fail(f"region {rid}: every cell already probed")
             return self.fail(f"region {rid}: no cell left to press (deep enough for an intermediate reading, "
                              "not given up on)")
         cells = services.mapper.map.geometry.cell_to_world(ij)

@@ -404,12 +404,14 @@ class TerrainMapper:
         depth = ndimage.distance_transform_edt(np.pad(cells, 1))[1:-1, 1:-1]
         return box, depth * self.geometry.resolution
 
-    def _press_depths(self, region_id: int, probes: list) -> list[float]:
+    def _press_depths(self, region_id: int, probes: list,
+                      depth_of: tuple[Box, np.ndarray] | None = None) -> list[float]:
         """How deep (m) each press of ``probes`` lies inside region ``region_id`` now, then the
-        depth of the region's deepest cell (m); zeros when ``confirm_depth`` is None (unused)."""
+        depth of the region's deepest cell (m), from ``depth_of`` (:meth:`region_depth`, worked
+        out when None); zeros when ``confirm_depth`` is None (unused)."""
         if self.config.confirm_depth is None:
             return [0.0] * (len(probes) + 1)
-        box, depth = self.region_depth(region_id)
+        box, depth = self.region_depth(region_id) if depth_of is None else depth_of
         out = []
         for p in probes:
             ij = None if p is None else self.geometry.world_to_cell(np.array([[p[0], p[1]]]))[0]
@@ -417,16 +419,17 @@ class TerrainMapper:
             out.append(float(depth[ij[0] - box.i0, ij[1] - box.j0]) if inside else 0.0)
         return out + [float(depth.max()) if depth.size else 0.0]
 
-    def needs_deep_press(self, region_id: int) -> bool:
+    def needs_deep_press(self, region_id: int, depth_of: tuple[Box, np.ndarray] | None = None) -> bool:
         """Whether region ``region_id`` holds an intermediate reading that no press has confirmed
         (:meth:`_reach`) and that only a deep press can confirm (it lies shallower than
-        ``confirm_depth`` itself): its next press should be a deep one."""
+        ``confirm_depth`` itself): its next press should be a deep one. ``depth_of``: the
+        region's :meth:`region_depth`, if the caller has it."""
         r = self.regions.region(region_id)
         probes = [p for p in r.probes if p is not None]
         if (self.config.probe_coverage is None or self.config.confirm_depth is None
                 or not any(self._doubtful(p[2]) for p in probes)):
             return False
-        depths = self._press_depths(region_id, probes)
+        depths = self._press_depths(region_id, probes, depth_of)
         coverage = float(self.config.probe_coverage)
         waiting = [k for k, p in enumerate(probes) if self._doubtful(p[2]) and self._reach(probes, k, depths) < coverage]
         return bool(waiting) and not any(self._confirms(depths[k], depths) for k in waiting)
@@ -538,7 +541,7 @@ class TerrainMapper:
             return ij
         box, depth = self.region_depth(region_id)
         d = depth[ij[:, 0] - box.i0, ij[:, 1] - box.j0]
-        if self.needs_deep_press(region_id):
+        if self.needs_deep_press(region_id, (box, depth)):
             return ij[d >= min(float(self.config.confirm_depth), float(depth.max())) - 1e-9]
         deep = d >= self.config.probe_inset - 1e-9
         return ij[deep] if deep.any() else ij
