@@ -71,22 +71,38 @@ class PathDriver:
         limits = services.rig.speed_limits
         forward, yaw_rate = pursuit_command(state.pose, points, min(services.mission.robot.speed, limits.forward),
                                             params.lookahead, max_yaw_rate=limits.yaw_rate)
+        dt = 1.0 / services.mission.limits.rate
+        safety = services.safety
         if forward > 0:
             ahead = points_ahead(points, state.pose.xy, params.check_distance,
                                  services.mapper.map.geometry.resolution * 2)
             # the step itself, not only the path: where this command takes the base in one tick
             # (half and whole), tested first; a robot beside its path steps off the checked line
-            step = step_poses(state.pose, forward, yaw_rate, 1.0 / services.mission.limits.rate)
+            step = step_poses(state.pose, forward, yaw_rate, dt)
             ahead = np.vstack([scattered(step), ahead])
-            found = services.safety.path_problem(ahead)
+            found = safety.path_problem(ahead)
             if found is not None:
                 k, problem = found
                 point = ahead[k]
                 if problem.kind is HazardKind.UNSEEN:
-                    services.safety.note_unseen(point)
-                # rotating on the spot keeps the feet where they are: look before stepping
-                return ((0.0, yaw_rate), Status.FAILURE, f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})",
-                        problem)
+                    safety.note_unseen(point)
+                # rotating on the spot keeps the feet where they are: look before stepping,
+                # unless the turn would swing the body into relief
+                message = f"stopped: {problem} ahead at ({point[0]:.2f}, {point[1]:.2f})"
+                body = safety.body_problem(state.pose, 0.0, yaw_rate, dt)
+                if body is not None:
+                    return (0.0, 0.0), Status.FAILURE, f"{message}; not turning: {body}", problem
+                return (0.0, yaw_rate), Status.FAILURE, message, problem
+        guarded_forward, guarded_yaw, body = safety.guard(state.pose, forward, yaw_rate, dt)
+        if body is not None:
+            if guarded_forward == 0.0:
+                return (0.0, 0.0), Status.FAILURE, f"stopped: {body}", body
+            # only the turn sweeps the body into relief: the straight step, tested for the feet
+            found = safety.path_problem(scattered(step_poses(state.pose, guarded_forward, 0.0, dt)))
+            if found is not None:
+                return (0.0, 0.0), Status.FAILURE, f"stopped: {found[1]} ahead (turning: {body})", found[1]
+            return ((guarded_forward, 0.0), Status.RUNNING,
+                    f"v={guarded_forward:.2f} m/s, not turning yet: {body}", None)
         return (forward, yaw_rate), Status.RUNNING, f"v={forward:.2f} m/s w={yaw_rate:.2f} rad/s", None
 
 
@@ -159,7 +175,12 @@ class Approach(MissionBehaviour):
                 services.rig.stop()
                 self.feedback_message = f"in reach: {distance:.2f} m"
                 return Status.SUCCESS
-            services.rig.set_velocity(0.0, turn_rate(bearing, services.rig.speed_limits.yaw_rate))
+            rate = turn_rate(bearing, services.rig.speed_limits.yaw_rate)
+            body = services.safety.body_problem(state.pose, 0.0, rate, 1.0 / services.mission.limits.rate)
+            if body is not None:
+                services.rig.stop()
+                return self.fail(f"cannot turn to face the probe point: {body}")
+            services.rig.set_velocity(0.0, rate)
             self.feedback_message = f"turning to face the probe point ({bearing:.2f} rad)"
             return Status.RUNNING
         if self._path is None or len(self._path) < 2:

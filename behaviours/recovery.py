@@ -165,8 +165,14 @@ class BackUp(MissionBehaviour):
             if services.safety.lethal_under(scattered(step)).any():
                 services.rig.stop()
                 return self.fail(f"backing up stopped: lethal ground behind ({remaining:.2f} m left)")
-        services.rig.set_velocity(-forward, yaw_rate)
-        self.feedback_message = f"backing up: {remaining:.2f} m to go"
+        # the rear swings as the robot turns: a turn that would sweep the body into relief is
+        # left out (straight back along the heading it has), and a step that would is refused
+        backward, yaw_rate, body = services.safety.guard(pose, -forward, yaw_rate, 1.0 / services.mission.limits.rate)
+        if body is not None and backward == 0.0:
+            services.rig.stop()
+            return self.fail(f"backing up stopped: {body} ({remaining:.2f} m left)")
+        services.rig.set_velocity(backward, yaw_rate)
+        self.feedback_message = f"backing up: {remaining:.2f} m to go" + ("" if body is None else f" (not turning: {body})")
         return Status.RUNNING
 
     def _face_unseen(self, pose: Pose2D) -> Status:
@@ -176,9 +182,15 @@ class BackUp(MissionBehaviour):
         if look is not None and float(np.linalg.norm(look - pose.xy)) <= FACE_WITHIN_M:
             bearing = wrap_angle(math.atan2(look[1] - pose.y, look[0] - pose.x) - pose.yaw)
             if abs(bearing) > self.params.facing:
-                services.rig.set_velocity(0.0, turn_rate(bearing, services.rig.speed_limits.yaw_rate))
-                self.feedback_message = f"backed up; turning to the unseen ground ({bearing:.2f} rad)"
-                return Status.RUNNING
+                rate = turn_rate(bearing, services.rig.speed_limits.yaw_rate)
+                body = services.safety.body_problem(pose, 0.0, rate, 1.0 / services.mission.limits.rate)
+                if body is None:
+                    services.rig.set_velocity(0.0, rate)
+                    self.feedback_message = f"backed up; turning to the unseen ground ({bearing:.2f} rad)"
+                    return Status.RUNNING
+                services.rig.stop()
+                self.feedback_message = f"backed up; not turning to the unseen ground: {body}"
+                return Status.SUCCESS
         services.rig.stop()
         self.feedback_message = "backed up"
         return Status.SUCCESS

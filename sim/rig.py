@@ -45,7 +45,7 @@ from terraprobe.sim.gait import GaitParams, TrotGait
 from terraprobe.sim.materials import resolve_materials
 from terraprobe.sim.mission_schema import sim_sections
 from terraprobe.sim.params import PybulletRigParams
-from terraprobe.sim.robot import (ARM_BASE_LEN, ARM_MOUNT, FOOT_RADIUS, HIP_XY, LEGS, THIGH_OFFSET, TRUNK_HALF,
+from terraprobe.sim.robot import (ARM_BASE_LEN, ARM_MOUNT, FOOT_RADIUS, LEGS,
                                   ArmGeometry, write_urdf)
 from terraprobe.sim.world import build_world
 from terraprobe.types import Fall, ForceSample, Pose2D, RGBDFrame, RobotState
@@ -57,11 +57,14 @@ CAMERA_MOUNT = (0.33, 0.0, 0.04)
 FALL_TILT = 0.6  # rad
 FALL_HEIGHT = 0.22  # m, trunk COM above the nominal ground
 SAMPLE_BUFFER_S = 30.0  # s of tip samples kept
-#: The AlienGo's body on the ground (m): the feet, under the hips and thigh offsets, lie within
-#: 0.28 m of the base centre, so a 0.3 m disk covers them as they swing; the box is the trunk's
-#: length by the feet's outer edges.
-FOOTPRINT = Footprint(radius=0.3, length=2 * TRUNK_HALF[0],
-                      width=2 * (float(abs(HIP_XY[:, 1]).max() + abs(THIGH_OFFSET).max()) + FOOT_RADIUS))
+#: The AlienGo's body on the ground (m). The feet, under the hips and thigh offsets, lie within
+#: 0.28 m of the base centre, so a 0.3 m disk covers them as they swing. The box holds every
+#: collision shape of the trunk, legs and stowed arm while the robot stands, trots, backs and
+#: turns on the spot: the rear thighs slope back from the hips, so their knees reach 0.46 m
+#: behind the base centre, further than the trunk's 0.32 (measured in
+#: tests/sim/test_footprint.py: x from -0.463 to 0.448 m, y within 0.185 m; the box keeps 1 cm
+#: beyond that).
+FOOTPRINT = Footprint(radius=0.3, length=0.93, width=0.39, offset=-0.01)
 #: The trot gait walks up to 1 m/s; the heading controller turns at up to 0.8 rad/s.
 SPEED_LIMITS = SpeedLimits(forward=1.0, yaw_rate=0.8)
 

@@ -80,6 +80,35 @@ def disk_offsets(radius: float, resolution: float) -> np.ndarray:
     return offsets
 
 
+#: Headings a body box is tabulated at (per full turn): 2 pi / 128 rad, 2.5 cm at a corner 0.5 m out.
+BOX_HEADINGS = 128
+
+
+@functools.lru_cache(maxsize=512)
+def _box_offsets(length: float, width: float, offset: float, heading_bin: int, resolution: float) -> np.ndarray:
+    yaw = 2.0 * math.pi * heading_bin / BOX_HEADINGS
+    half_l, half_w = length / 2.0 + resolution / 2.0, width / 2.0 + resolution / 2.0
+    n = int(math.ceil((math.hypot(abs(offset) + length / 2.0, width / 2.0) + resolution) / resolution))
+    di, dj = np.mgrid[-n : n + 1, -n : n + 1]
+    x, y = di * resolution, dj * resolution
+    along = x * math.cos(yaw) + y * math.sin(yaw) - offset
+    across = -x * math.sin(yaw) + y * math.cos(yaw)
+    keep = (np.abs(along) <= half_l) & (np.abs(across) <= half_w)
+    offsets = np.stack([di[keep], dj[keep]], axis=1)
+    offsets.flags.writeable = False
+    return offsets
+
+
+def box_offsets(length: float, width: float, offset: float, yaw: float, resolution: float) -> np.ndarray:
+    """(K, 2) integer cell offsets (from the base's cell) of a ``length`` x ``width`` m box whose
+    centre lies ``offset`` m ahead of the base along heading ``yaw`` (rad): the body seen from
+    above. A cell is in when the box grown by half a cell holds its centre, so a box edge that
+    crosses a cell takes it in. Headings are rounded to :data:`BOX_HEADINGS` per turn (cached and
+    read-only: every step test asks for a handful of them)."""
+    heading_bin = int(round(wrap_angle(yaw) / (2.0 * math.pi) * BOX_HEADINGS)) % BOX_HEADINGS
+    return _box_offsets(float(length), float(width), float(offset), heading_bin, float(resolution))
+
+
 def footprint_cells(geometry: GridGeometry, xy: np.ndarray, radius: float) -> np.ndarray:
     """(K, 2) cells of a disk footprint of ``radius`` m centred at ``xy`` (m), clipped to the map."""
     centre = geometry.world_to_cell(np.atleast_2d(xy))[0]

@@ -11,6 +11,7 @@ takes that one. Every time is on the mission clock (simulated time in simulation
 from __future__ import annotations
 
 import enum
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
@@ -64,17 +65,29 @@ class Footprint:
     """The robot's body on the ground (m), stated by the rig and used by everything that keeps
     the robot off cells. ``radius``: the disk about the base centre that the feet cover while
     walking; lethal cells are inflated by it and every step is tested with it. ``length`` x
-    ``width``: the box of the trunk and legs, ``length`` along the base's x axis."""
+    ``width``: the box that holds the trunk, the legs and the stowed arm as they move (seen from
+    above), ``length`` along the base's x axis, its centre ``offset`` m ahead of the base centre
+    (negative: behind). Nothing but the feet may touch the world, so no step, and no turn on the
+    spot, may sweep this box over relief (:meth:`terraprobe.safety.SafetyMonitor.body_problem`)."""
 
     radius: float
     length: float
     width: float
+    offset: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("radius", "length", "width"):
             value = getattr(self, name)
             if not 0 < value < 10:
                 raise ValueError(f"footprint {name} must lie in (0, 10) m, got {value!r}")
+        if not abs(self.offset) < self.length / 2:
+            raise ValueError(f"footprint offset must lie within the box (|offset| < length / 2), got {self.offset!r}")
+
+    @property
+    def swept_radius(self) -> float:
+        """m: the circle the body box sweeps turning on the spot about the base centre (its
+        farthest corner; Nav2's circumscribed radius)."""
+        return math.hypot(abs(self.offset) + self.length / 2, self.width / 2)
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,8 @@
 
 Unknown is never safe. The footprint never covers a cell that is neither observed nor stood on,
 a lethal cell, a region the tree gave up on, or (unless the mission's tree trusts vision) a
-questionable region no press spoke for. The runner owns one :class:`SafetyMonitor` per mission
+questionable region no press spoke for. Nothing but the feet touches the world: no step, and no
+turn on the spot, sweeps the body's box (the rig's :class:`~terraprobe.rig.Footprint`) over relief. The runner owns one :class:`SafetyMonitor` per mission
 and sets its :class:`SafetyPolicy` once, from the tree; followers consult it before each step,
 and the runner records every step it would have refused as a safety violation.
 """
@@ -10,17 +11,24 @@ and the runner records every step it would have refused as a safety violation.
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from terraprobe.map_view import MapView
 from terraprobe.mission_log import MissionLog
-from terraprobe.navigation import disk_offsets, footprint_cells
+from terraprobe.navigation import box_offsets, disk_offsets, footprint_cells
 from terraprobe.rig import ArmPhase, Rig
+from terraprobe.types import Pose2D
 
-#: Bit flags of :meth:`SafetyMonitor.safety_layer`: what a footprint cell may not be.
-UNSEEN, LETHAL, AVOIDED, UNPROBED = 1, 2, 4, 8
+#: Bit flags of :meth:`SafetyMonitor.safety_layer`: what a footprint cell may not be (the
+#: first four: under the feet's disk; ``RELIEF``: under the body's box).
+UNSEEN, LETHAL, AVOIDED, UNPROBED, RELIEF = 1, 2, 4, 8, 16
+
+#: rad: a turn is tested for the body's sweep at least this often along its arc (0.05 m at a
+#: corner 0.5 m out, one cell).
+SWEEP_STEP_RAD = 0.1
 
 #: Ground found blind is marked this far (m) beyond the footprint: the point the follower finds
 #: blocked wanders by a few centimetres from tick to tick, and so do the cells it is blocked by.
@@ -44,6 +52,7 @@ class HazardKind(enum.Enum):
     LETHAL = "lethal ground"
     AVOIDED = "avoided region"
     UNPROBED = "questionable region not probed"
+    RELIEF = "relief in the body's sweep"
 
 
 class Hazard(str):
@@ -94,6 +103,7 @@ class SafetyMonitor:
         self.unseen_at: np.ndarray | None = None
         self._unseen: tuple[np.ndarray, int] | None = None  # first blocked place (m), ticks there
         self._safety: tuple[int, np.ndarray, int] | None = None  # version, padded layer, rim (cells)
+        self._refused_at: np.ndarray | None = None  # where a step was last refused for the body (m)
         self.mark_stood_on(maps.footprint_radius + START_CLEARANCE)
 
     @property
@@ -120,14 +130,16 @@ class SafetyMonitor:
         whose four neighbours are seen: a leaf that hides one 5 cm cell hides no hole a foot
         could drop into), ``LETHAL`` (traversability at or below ``lethal_below``), ``AVOIDED`` (a
         region the tree gave up on), ``UNPROBED`` (a questionable region of unknown
-        collapsibility, not avoided). Cells stood on hold no flag: the legs carried the robot
+        collapsibility, not avoided), ``RELIEF`` (what the body must not touch: a lethal cell that
+        is lethal by its geometry, not by a region's class or a press, or ground the camera failed
+        to see from close by, such as a block's top). Cells stood on hold no flag: the legs carried the robot
         there, so the ground bears it whatever the map reads now. Derived from the map once per
         map update, so every footprint test afterwards is one gather (counted as map work)."""
         padded, n = self._padded_safety()
         return padded[n:-n, n:-n]
 
     def _padded_safety(self) -> tuple[np.ndarray, int]:
-        """The safety layer with a rim of footprint radius (cells) of zeros, and that rim."""
+        """The safety layer with a rim of zeros as wide as the body's sweep (cells), and that rim."""
         self.maps.follow()
         if self._safety is None or self._safety[0] != self.maps.version:
             padded, rim = self.maps.timed(self._compute_safety)
@@ -142,7 +154,12 @@ class SafetyMonitor:
         padded = np.pad(seen, 1)  # beyond the map counts as unseen: no gap there is isolated
         isolated = padded[:-2, 1:-1] & padded[2:, 1:-1] & padded[1:-1, :-2] & padded[1:-1, 2:]
         flags = (~seen & ~isolated).astype(np.uint8) * UNSEEN
-        flags[grid["traversability"] <= self.lethal_below] |= LETHAL
+        lethal = grid["traversability"] <= self.lethal_below
+        flags[lethal] |= LETHAL
+        # relief: lethal with no region's class or press behind it, and block tops found blind
+        relief = lethal & (grid["region"] == 0) & ~np.isfinite(grid["collapsibility"])
+        relief |= maps.blind & ~mapper.observed
+        flags[relief] |= RELIEF
         if mapper.regions.ids():
             flags[(grid["region"] > 0) & ~mapper.probed_cells()] |= UNPROBED
         if maps.avoid_regions:
@@ -151,7 +168,8 @@ class SafetyMonitor:
         # ground the legs have carried the robot over bears it, whatever the map reads there
         # now (a press's reach, a halo or an avoided speck spread over it): walking off it is safe
         flags[maps.stood_on] = 0
-        rim = int(np.abs(disk_offsets(self.footprint_radius, grid.geometry.resolution)).max()) + 1
+        reach = max(self.footprint_radius, self.rig.footprint.swept_radius)
+        rim = int(np.abs(disk_offsets(reach, grid.geometry.resolution)).max()) + 2
         return np.pad(flags, rim), rim
 
     def path_problem(self, points: np.ndarray) -> tuple[int, Hazard] | None:
@@ -207,6 +225,70 @@ class SafetyMonitor:
             why = {regions.resolve(r): w for r, w in self.maps.avoid_regions.items()}.get(rid, "could not be probed")
             return k, Hazard(HazardKind.AVOIDED, f"avoided region {rid} ({why})")
         return k, Hazard(HazardKind.UNPROBED, f"questionable region {rid} not probed")
+
+    def body_problem(self, pose: Pose2D, forward: float, yaw_rate: float, dt: float) -> Hazard | None:
+        """Why commanding ``forward`` (m/s) and ``yaw_rate`` (rad/s) for ``dt`` s from ``pose``
+        would sweep the body's box over relief (``RELIEF`` cells), or None when it would not.
+
+        The box is tested at headings no more than :data:`SWEEP_STEP_RAD` apart along the step,
+        each at the position the command reaches by then. Relief the box already covers at
+        ``pose`` is excepted: the map can turn a cell beside the robot to relief after it came
+        there, and a step that sweeps no new relief never worsens the contact; every other
+        step is refused, so the robot cannot turn its legs into a wall it has seen."""
+        fp = self.rig.footprint
+        padded, rim = self._padded_safety()
+        geo = self.maps.geometry
+        res = geo.resolution
+        turn = yaw_rate * dt
+        n = max(1, int(math.ceil(abs(turn) / SWEEP_STEP_RAD)))
+        fracs = np.arange(1, n + 1) / n
+        heading = pose.yaw + turn * fracs / 2.0
+        xs = pose.x + forward * dt * fracs * np.cos(heading)
+        ys = pose.y + forward * dt * fracs * np.sin(heading)
+        nx, ny = geo.shape
+        shape = (nx + 2 * rim, ny + 2 * rim)
+
+        def covered(x: float, y: float, yaw: float) -> np.ndarray:
+            centre = np.floor((np.array([x, y]) - geo.origin) / res).astype(np.intp)
+            cells = centre + box_offsets(fp.length, fp.width, fp.offset, yaw, res) + rim
+            cells = cells[(cells >= 0).all(axis=1) & (cells[:, 0] < shape[0]) & (cells[:, 1] < shape[1])]
+            return np.ravel_multi_index((cells[:, 0], cells[:, 1]), shape)
+
+        flat = padded.ravel()
+        now = covered(pose.x, pose.y, pose.yaw)
+        for x, y, yaw in zip(xs, ys, pose.yaw + turn * fracs):
+            cells = covered(float(x), float(y), float(yaw))
+            hit = cells[(flat[cells] & RELIEF) > 0]
+            hit = hit[~np.isin(hit, now)]
+            if len(hit):
+                i, j = np.unravel_index(int(hit[0]), shape)
+                at = np.asarray(geo.origin) + (np.array([i, j]) - rim + 0.5) * res
+                what = "a turn on the spot" if abs(forward) < 1e-9 else "the step"
+                hazard = Hazard(HazardKind.RELIEF, f"{what} would sweep the body over relief at ({at[0]:.2f}, {at[1]:.2f})")
+                self._note_refused(pose, hazard)
+                return hazard
+        return None
+
+    def _note_refused(self, pose: Pose2D, hazard: Hazard) -> None:
+        """Log a step refused for the body's sweep, once per place (a robot held there asks
+        every tick)."""
+        here = np.array([pose.x, pose.y])
+        if self._refused_at is None or float(np.linalg.norm(here - self._refused_at)) > UNSEEN_SAME_PLACE_M:
+            self._refused_at = here
+            self.log.event(f"refused at ({pose.x:.2f}, {pose.y:.2f}): {hazard}")
+
+    def guard(self, pose: Pose2D, forward: float, yaw_rate: float, dt: float) -> tuple[float, float, Hazard | None]:
+        """The command to give for ``forward`` (m/s) and ``yaw_rate`` (rad/s) over the next ``dt``
+        s: itself when the body's sweep is clear (:meth:`body_problem`); without its turn when
+        only the turn brings the body against relief (``(forward, 0, hazard)``); else
+        ``(0, 0, hazard)``. Every motion behaviour passes its command through here, so the body's
+        box has one owner, the rig's footprint."""
+        problem = self.body_problem(pose, forward, yaw_rate, dt)
+        if problem is None:
+            return forward, yaw_rate, None
+        if forward != 0.0 and yaw_rate != 0.0 and self.body_problem(pose, forward, 0.0, dt) is None:
+            return forward, 0.0, problem
+        return 0.0, 0.0, problem
 
     def footprint_problem(self, xy: np.ndarray) -> Hazard | None:
         """Why the footprint at ``xy`` (m) would be unsafe, or None when it is safe

@@ -127,13 +127,11 @@ def test_commands_are_clipped_to_the_rigs_speed_limits():
     rig.close()
 
 
-def test_the_aliengo_states_its_footprint():
+def test_the_aliengo_states_its_feet_disk():
     """The feet stand under the hips (0.2399 m along x, 0.051 m aside) and the thigh offsets
     (0.083 m further out): at most hypot(0.2399, 0.134) = 0.275 m from the base centre, inside
-    the 0.3 m disk; the box is the 0.647 m trunk by the feet's outer edges, 2 (0.134 + 0.0265)."""
+    the 0.3 m disk (the body's box is measured in test_footprint.py)."""
     from terraprobe.sim.rig import FOOTPRINT
 
     assert FOOTPRINT.radius == 0.3
     assert math.hypot(0.2399, 0.051 + 0.083) < FOOTPRINT.radius
-    assert FOOTPRINT.length == pytest.approx(0.647)
-    assert FOOTPRINT.width == pytest.approx(2 * (0.134 + 0.0265))

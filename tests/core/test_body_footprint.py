@@ -1,0 +1,115 @@
+"""The body's box (the rig's :class:`Footprint` length x width, ``offset`` ahead of the base)
+and the sweep test every motion behaviour passes its command through, on hand-made maps.
+
+A 2 m x 2 m map of 0.05 m cells; the body box is 0.9 m x 0.4 m, its centre 0.05 m behind the
+base centre, so it reaches 0.5 m back, 0.4 m forward and 0.2 m aside. A cell's centre is in the
+box when the box grown by half a cell (0.025 m) holds it: out to 0.525 m back, 0.425 m ahead,
+0.225 m aside. Every expected answer below follows from that geometry.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from terraprobe.navigation import box_offsets
+from terraprobe.rig import Footprint
+from terraprobe.safety import RELIEF, HazardKind
+from terraprobe.testing import FakeRig, make_mission, make_services
+from terraprobe.types import Pose2D
+
+RES = 0.05
+BODY = Footprint(0.3, 0.9, 0.4, offset=-0.05)
+BASE = Pose2D(20.5 * RES, 20.5 * RES, 0.0)  # the centre of cell (20, 20): 1.025 m
+
+
+def test_box_offsets_by_hand():
+    """0.2 x 0.1 m: grown by 0.025 m, along |x| <= 0.125 holds offsets -2..2, across |y| <= 0.075
+    holds -1..1, 15 cells; a quarter turn swaps them; 0.05 m of offset shifts them one cell."""
+    at0 = box_offsets(0.2, 0.1, 0.0, 0.0, RES)
+    assert len(at0) == 15
+    assert (at0[:, 0].min(), at0[:, 0].max(), at0[:, 1].min(), at0[:, 1].max()) == (-2, 2, -1, 1)
+    quarter = box_offsets(0.2, 0.1, 0.0, math.pi / 2, RES)
+    assert (quarter[:, 0].min(), quarter[:, 0].max(), quarter[:, 1].min(), quarter[:, 1].max()) == (-1, 1, -2, 2)
+    ahead = box_offsets(0.2, 0.1, 0.05, 0.0, RES)
+    assert (ahead[:, 0].min(), ahead[:, 0].max()) == (-1, 3)
+
+
+def test_swept_radius_is_the_farthest_corner():
+    assert BODY.swept_radius == pytest.approx(math.hypot(0.5, 0.2))
+    assert Footprint(0.3, 0.65, 0.32).swept_radius == pytest.approx(math.hypot(0.325, 0.16))
+    with pytest.raises(ValueError, match="offset"):
+        Footprint(0.3, 0.6, 0.3, offset=0.3)
+
+
+def _services(relief_cell=(20, 30)):
+    """Every cell seen and traversable, none stood on; one relief cell (lethal by its geometry)
+    0.5 m to the base's left: outside the box as it stands (0.225 m aside), beyond the front
+    corners (hypot(0.425, 0.225) = 0.481 m) and within the rear ones (hypot(0.525, 0.225) = 0.571 m)."""
+    mission = make_mission((0.0, 0.0, 2.0, 2.0), goal=(1.5, 1.5))
+    s = make_services(rig=FakeRig((1.9, 1.9, 0.0), footprint=BODY), mission=mission, seen=True)
+    s.mapper.map["traversability"][relief_cell] = 0.0
+    s.maps.invalidate()
+    return s
+
+
+def test_a_turn_that_swings_the_rear_into_relief_is_refused_the_other_way_is_not():
+    s = _services()
+    assert s.safety.safety_layer()[20, 30] & RELIEF
+    # counter-clockwise, 1.6 rad: the front swings past the cell, 0.481 m out at most
+    assert s.safety.body_problem(BASE, 0.0, 0.8, 2.0) is None
+    # clockwise: the rear, 0.525 m long, comes round over the cell
+    problem = s.safety.body_problem(BASE, 0.0, -0.8, 2.0)
+    assert problem is not None and problem.kind is HazardKind.RELIEF
+    assert "(1.03, 1.53)" in problem  # the cell's centre, (20.5, 30.5) x 0.05 m
+    assert any("refused at (1.03, 1.03)" in text for _, text in s.log.events)
+    # a straight step keeps the box 0.225 m aside: clear
+    assert s.safety.body_problem(BASE, 0.4, 0.0, 0.2) is None
+
+
+def test_the_guard_drops_a_turn_it_cannot_take_and_keeps_the_step():
+    """Creeping 0.02 m while turning 1.6 rad: clockwise brings the rear over the cell, so the
+    turn is dropped and the creep kept; counter-clockwise is clear. (Walking 0.6 m while turning
+    would carry the rear away from the cell before it came round.)"""
+    s = _services()
+    assert s.safety.guard(BASE, 0.01, 0.8, 2.0) == (0.01, 0.8, None)
+    forward, yaw_rate, why = s.safety.guard(BASE, 0.01, -0.8, 2.0)
+    assert (forward, yaw_rate) == (0.01, 0.0) and why.kind is HazardKind.RELIEF
+    assert s.safety.guard(BASE, 0.3, -0.8, 2.0) == (0.3, -0.8, None)
+    assert s.safety.guard(BASE, 0.0, -0.8, 2.0)[:2] == (0.0, 0.0)
+
+
+def test_ground_lethal_by_a_region_or_stood_on_is_not_relief():
+    """A region's collapsible cells are lethal to the feet, not to a body above them; ground
+    the legs stood on bears no block."""
+    s = _services()
+    s.mapper.map["region"][20, 30] = 1
+    s.maps.invalidate()
+    assert not s.safety.safety_layer()[20, 30] & RELIEF
+    assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is None
+    s = _services()
+    s.maps.stood_on[20, 30] = True
+    s.maps.touch()
+    assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is None
+
+
+def test_ground_found_blind_is_relief():
+    """A block's top the camera cannot see from beside it, marked blind, is not swept over."""
+    s = _services(relief_cell=(0, 0))
+    s.mapper.observed[20, 30] = False
+    s.maps.blind[20, 30] = True
+    s.maps.invalidate()
+    assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is not None
+
+
+def test_relief_the_box_already_covers_is_excepted():
+    """Relief 0.45 m behind the base lies in the box as it stands: a turn that sweeps no new
+    relief cell is allowed (refusing it would freeze the robot where the map changed beside
+    it), and one that sweeps another relief cell is not."""
+    s = _services(relief_cell=(11, 20))
+    assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is None
+    s.mapper.map["traversability"][20, 30] = 0.0
+    s.maps.invalidate()
+    assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is not None
