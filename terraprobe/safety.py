@@ -131,8 +131,7 @@ class SafetyMonitor:
         could drop into), ``LETHAL`` (traversability at or below ``lethal_below``), ``AVOIDED`` (a
         region the tree gave up on), ``UNPROBED`` (a questionable region of unknown
         collapsibility, not avoided), ``RELIEF`` (what the body must not touch: a lethal cell that
-        is lethal by its geometry, not by a region's class or a press, or ground the camera failed
-        to see from close by, such as a block's top). Cells stood on hold no flag: the legs carried the robot
+        is lethal by its geometry, not by a region's class or a press). Cells stood on hold no flag: the legs carried the robot
         there, so the ground bears it whatever the map reads now. Derived from the map once per
         map update, so every footprint test afterwards is one gather (counted as map work)."""
         padded, n = self._padded_safety()
@@ -156,10 +155,9 @@ class SafetyMonitor:
         flags = (~seen & ~isolated).astype(np.uint8) * UNSEEN
         lethal = grid["traversability"] <= self.lethal_below
         flags[lethal] |= LETHAL
-        # relief: lethal with no region's class or press behind it, and block tops found blind
-        relief = lethal & (grid["region"] == 0) & ~np.isfinite(grid["collapsibility"])
-        relief |= maps.blind & ~mapper.observed
-        flags[relief] |= RELIEF
+        # relief: lethal by its geometry, with no region's class or press behind it (ground
+        # found blind is not relief: it is unseen ground, kept from the feet, not a wall)
+        flags[lethal & (grid["region"] == 0) & ~np.isfinite(grid["collapsibility"])] |= RELIEF
         if mapper.regions.ids():
             flags[(grid["region"] > 0) & ~mapper.probed_cells()] |= UNPROBED
         if maps.avoid_regions:

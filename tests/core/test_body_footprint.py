@@ -94,13 +94,16 @@ def test_ground_lethal_by_a_region_or_stood_on_is_not_relief():
     assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is None
 
 
-def test_ground_found_blind_is_relief():
-    """A block's top the camera cannot see from beside it, marked blind, is not swept over."""
+def test_ground_found_blind_is_not_relief():
+    """Ground the camera failed to see is kept from the feet, not from the body: it is unseen,
+    not known to stand up (a turn beside it stays allowed, so a robot stalled there can turn
+    its camera to it)."""
     s = _services(relief_cell=(0, 0))
     s.mapper.observed[20, 30] = False
     s.maps.blind[20, 30] = True
     s.maps.invalidate()
-    assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is not None
+    assert not s.safety.safety_layer()[20, 30] & RELIEF
+    assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is None
 
 
 def test_relief_the_box_already_covers_is_excepted():

@@ -12,7 +12,7 @@ import py_trees
 import pytest
 
 from terraprobe.rig import Footprint
-from terraprobe.safety import AVOIDED, LETHAL, UNPROBED, UNSEEN
+from terraprobe.safety import AVOIDED, LETHAL, RELIEF, UNPROBED, UNSEEN
 from terraprobe.services import MissionServices
 from terraprobe.terrain.box import Box
 from terraprobe.testing import FakeRig, make_mission, make_services
@@ -108,7 +108,8 @@ def test_ground_stood_on_is_safe_whatever_the_map_reads_there_now(services):
 def test_lethal_cell_inside_and_just_outside_the_footprint(services):
     services.mapper.map["traversability"][25, 20] = 0.1  # 5 cells = 0.25 m away: inside
     services.maps.invalidate()
-    assert services.safety.safety_layer()[25, 20] == LETHAL
+    # lethal to the feet, and relief for the body: lethal by its geometry, not by a region or a press
+    assert services.safety.safety_layer()[25, 20] == LETHAL | RELIEF
     assert services.safety.footprint_problem(centre(20, 20)) == "lethal ground"
     assert services.safety.footprint_problem(centre(18, 20)) is None  # 7 cells = 0.35 m: outside
     # the first of several footprint centres that touches it
