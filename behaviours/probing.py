@@ -202,12 +202,20 @@ class AvoidParams(BaseModel):
     defer_beyond: float | None = Field(None, gt=0, le=50)
 
 
+#: s of mission time: a region given up on again within this long is logged once.
+LOG_EVERY_S = 5.0
+
+
 class AvoidRegion(MissionBehaviour):
     """Mark ``region`` to be avoided (lethal) when it could not be probed (SUCCESS); FAILURE,
     region untouched, while its unprobed ground lies beyond ``defer_beyond`` m."""
 
     Params = AvoidParams
     reads = ("region", "target", "probe")
+
+    def __init__(self, name: str, params, context) -> None:
+        super().__init__(name, params, context)
+        self._logged: dict[int, tuple[float, str]] = {}  # region -> mission time (s) and reason last logged
 
     def update(self) -> Status:
         rid = self.current_region()
@@ -224,7 +232,14 @@ class AvoidRegion(MissionBehaviour):
         target = self.get("target")
         near = tuple(target.point) if target is not None else self._nearest_unprobed(rid)
         self.services.maps.avoid_region(rid, why, near)
-        self.services.log.event(f"region {rid} {why}: avoided")
+        # a region given up on piece by piece is given up on tick after tick, a metre further on
+        # each time: one episode, logged once per LOG_EVERY_S of mission time (and reason)
+        now = self.services.now()
+        last = self._logged.get(rid)
+        if last is None or last[1] != why or now - last[0] >= LOG_EVERY_S:
+            self._logged[rid] = (now, why)
+            self.services.log.event(f"region {rid} {why}: avoided")
+        self.feedback_message = f"region {rid} {why}: avoided near ({near[0]:.2f}, {near[1]:.2f})"
         return Status.SUCCESS
 
     def _nearest_unprobed(self, rid: int) -> tuple[float, float]:

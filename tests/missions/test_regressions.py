@@ -46,7 +46,10 @@ def test_presses_at_a_pits_rim_do_not_confirm_each_other(mission_runs):
     first, *rest = [p for p in report["probes"] if p["collapsibility"] is not None]
     assert 0.2 < first["collapsibility"] < 0.8 and first["at"][0] - 4.86 < 0.2
     assert all(p["collapsibility"] >= 0.8 for p in rest)  # no second soft reading cleared the pit
-    assert any(e.startswith("region 1 could not be probed") for _, e in report["events"])
+    gave_up = [t for t, e in report["events"] if e.startswith("region 1 could not be probed")]
+    assert gave_up
+    # given up on piece by piece, tick after tick: one line per 5 s of mission time, not per tick
+    assert all(b - a >= 5.0 for a, b in zip(gave_up, gave_up[1:]))
     assert unmet_expectations(run.mission, report) == []
 
 
