@@ -172,7 +172,8 @@ class BackUp(MissionBehaviour):
             services.rig.stop()
             return self.fail(f"backing up stopped: {body} ({remaining:.2f} m left)")
         services.rig.set_velocity(backward, yaw_rate)
-        self.feedback_message = f"backing up: {remaining:.2f} m to go" + ("" if body is None else f" (not turning: {body})")
+        turning = "" if body is None else f" (not turning: {body})"
+        self.feedback_message = f"backing up: {remaining:.2f} m to go{turning}"
         return Status.RUNNING
 
     def _face_unseen(self, pose: Pose2D) -> Status:

@@ -3,9 +3,10 @@
 Unknown is never safe. The footprint never covers a cell that is neither observed nor stood on,
 a lethal cell, a region the tree gave up on, or (unless the mission's tree trusts vision) a
 questionable region no press spoke for. Nothing but the feet touches the world: no step, and no
-turn on the spot, sweeps the body's box (the rig's :class:`~terraprobe.rig.Footprint`) over relief. The runner owns one :class:`SafetyMonitor` per mission
-and sets its :class:`SafetyPolicy` once, from the tree; followers consult it before each step,
-and the runner records every step it would have refused as a safety violation.
+turn on the spot, sweeps the body's box (the rig's :class:`~terraprobe.rig.Footprint`) over
+relief. The runner owns one :class:`SafetyMonitor` per mission and sets its
+:class:`SafetyPolicy` once, from the tree; followers consult it before each step, and the runner
+records every step it would have refused as a safety violation.
 """
 
 from __future__ import annotations
@@ -131,9 +132,10 @@ class SafetyMonitor:
         could drop into), ``LETHAL`` (traversability at or below ``lethal_below``), ``AVOIDED`` (a
         region the tree gave up on), ``UNPROBED`` (a questionable region of unknown
         collapsibility, not avoided), ``RELIEF`` (what the body must not touch: a lethal cell that
-        is lethal by its geometry, not by a region's class or a press). Cells stood on hold no flag: the legs carried the robot
-        there, so the ground bears it whatever the map reads now. Derived from the map once per
-        map update, so every footprint test afterwards is one gather (counted as map work)."""
+        is lethal by its geometry, not by a region's class or a press). Cells stood on hold no
+        flag: the legs carried the robot there, so the ground bears it whatever the map reads
+        now. Derived from the map once per map update, so every footprint test afterwards is one
+        gather (counted as map work)."""
         padded, n = self._padded_safety()
         return padded[n:-n, n:-n]
 
@@ -262,7 +264,8 @@ class SafetyMonitor:
                 i, j = np.unravel_index(int(hit[0]), shape)
                 at = np.asarray(geo.origin) + (np.array([i, j]) - rim + 0.5) * res
                 what = "a turn on the spot" if abs(forward) < 1e-9 else "the step"
-                hazard = Hazard(HazardKind.RELIEF, f"{what} would sweep the body over relief at ({at[0]:.2f}, {at[1]:.2f})")
+                text = f"{what} would sweep the body over relief at ({at[0]:.2f}, {at[1]:.2f})"
+                hazard = Hazard(HazardKind.RELIEF, text)
                 self._note_refused(pose, hazard)
                 return hazard
         return None
