@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from terraprobe.map_view import MapView
 from terraprobe.mission_log import MissionLog
@@ -26,6 +27,10 @@ from terraprobe.types import Pose2D
 #: Bit flags of :meth:`SafetyMonitor.safety_layer`: what a footprint cell may not be (the
 #: first four: under the feet's disk; ``RELIEF``: under the body's box).
 UNSEEN, LETHAL, AVOIDED, UNPROBED, RELIEF = 1, 2, 4, 8, 16
+
+#: Cells about a region whose geometric lethality is the region's cover, not relief: blade
+#: tops with too little class evidence to join the region read as steep there (0.2 m).
+FRINGE_CELLS = 4
 
 #: rad: a turn is tested for the body's sweep at least this often along its arc (0.05 m at a
 #: corner 0.5 m out, one cell).
@@ -132,7 +137,8 @@ class SafetyMonitor:
         could drop into), ``LETHAL`` (traversability at or below ``lethal_below``), ``AVOIDED`` (a
         region the tree gave up on), ``UNPROBED`` (a questionable region of unknown
         collapsibility, not avoided), ``RELIEF`` (what the body must not touch: a lethal cell that
-        is lethal by its geometry, not by a region's class or a press). Cells stood on hold no
+        is lethal by its geometry, not by a region's class or a press, and lies more than
+        ``FRINGE_CELLS`` from any region). Cells stood on hold no
         flag: the legs carried the robot there, so the ground bears it whatever the map reads
         now. Derived from the map once per map update, so every footprint test afterwards is one
         gather (counted as map work)."""
@@ -157,9 +163,14 @@ class SafetyMonitor:
         flags = (~seen & ~isolated).astype(np.uint8) * UNSEEN
         lethal = grid["traversability"] <= self.lethal_below
         flags[lethal] |= LETHAL
-        # relief: lethal by its geometry, with no region's class or press behind it (ground
-        # found blind is not relief: it is unseen ground, kept from the feet, not a wall)
-        flags[lethal & (grid["region"] == 0) & ~np.isfinite(grid["collapsibility"])] |= RELIEF
+        # relief: lethal by its geometry, with no region's class or press behind it, and not at a
+        # region's fringe, where blade tops read as steep (vegetation is not geometry). Ground
+        # found blind is not relief either: it is unseen, kept from the feet, not a wall.
+        region = grid["region"] > 0
+        relief = lethal & ~region & ~np.isfinite(grid["collapsibility"])
+        if relief.any() and region.any():
+            relief &= ~ndimage.binary_dilation(region, iterations=FRINGE_CELLS)
+        flags[relief] |= RELIEF
         if mapper.regions.ids():
             flags[(grid["region"] > 0) & ~mapper.probed_cells()] |= UNPROBED
         if maps.avoid_regions:

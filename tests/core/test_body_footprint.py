@@ -115,3 +115,20 @@ def test_relief_the_box_already_covers_is_excepted():
     s.mapper.map["traversability"][20, 30] = 0.0
     s.maps.invalidate()
     assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is not None
+
+
+def test_lethal_ground_at_a_regions_fringe_is_not_relief():
+    """Blade tops beside a plant region read as steep: within FRINGE_CELLS (4, 0.2 m) of a region
+    cell such lethal ground is the cover's, not relief; farther out it is relief again."""
+    from terraprobe.safety import FRINGE_CELLS
+
+    assert FRINGE_CELLS == 4
+    s = _services()
+    s.mapper.map["region"][20, 34] = 1  # 4 cells beyond the lethal cell (20, 30)
+    s.maps.invalidate()
+    assert not s.safety.safety_layer()[20, 30] & RELIEF
+    assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is None
+    s = _services()
+    s.mapper.map["region"][20, 35] = 1  # 5 cells beyond it
+    s.maps.invalidate()
+    assert s.safety.safety_layer()[20, 30] & RELIEF
