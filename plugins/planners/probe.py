@@ -106,28 +106,46 @@ def standable_mask(
     costmap: Costmap, box: tuple[int, int, int, int], radius: float, region_cells: np.ndarray | None = None
 ) -> np.ndarray:
     """Whether a robot of footprint ``radius`` (m) may stand at each cell of the index box
-    ``(i0, i1, j0, j1)`` (may reach outside the map; cells there are never standable)."""
+    ``(i0, i1, j0, j1)`` (may reach outside the map; cells there are never standable).
+
+    The disk of ``radius`` about the cell must hold no unknown or questionable cell, no cell of
+    ``region_cells`` and no cell off the map. Lethal cells are tested once: ``costmap.lethal``
+    is already grown by ``costmap.inflation`` m, so a centre outside it lies that far from
+    untraversable ground, and the disk needs only the ``radius - inflation`` m still missing
+    (none on the costmaps the planner plans on, grown by the footprint plus a margin). Growing
+    the grown cells again kept a stand 0.75 m from lethal ground instead of 0.4 m: beside an
+    intermediate reading (lethal until confirmed) no stand was left from which a press 0.25 m
+    deep could confirm it."""
     geo = costmap.geometry
     nx, ny = geo.shape
     i0, i1, j0, j1 = box
     bad = np.ones((i1 - i0, j1 - j0), dtype=bool)  # outside the map: bad
+    lethal = np.zeros_like(bad)
     a0, a1, b0, b1 = max(0, i0), min(nx, i1), max(0, j0), min(ny, j1)
     if a0 < a1 and b0 < b1:
         sl = (slice(a0, a1), slice(b0, b1))
-        inside = ~np.isfinite(np.asarray(costmap.cost)[sl])
-        for mask in (costmap.lethal, costmap.unknown, costmap.questionable):
+        inside = np.zeros((a1 - a0, b1 - b0), dtype=bool)
+        for mask in (costmap.unknown, costmap.questionable):
             if mask is not None:
                 inside |= np.asarray(mask, dtype=bool)[sl]
         bad[a0 - i0 : a1 - i0, b0 - j0 : b1 - j0] = inside
+        here = ~np.isfinite(np.asarray(costmap.cost)[sl])
+        if costmap.lethal is not None:
+            here |= np.asarray(costmap.lethal, dtype=bool)[sl]
+        lethal[a0 - i0 : a1 - i0, b0 - j0 : b1 - j0] = here
     if region_cells is not None and len(region_cells):
         ij = geo.world_to_cell(region_cells) - np.array([i0, j0])
         ok = (ij[:, 0] >= 0) & (ij[:, 0] < bad.shape[0]) & (ij[:, 1] >= 0) & (ij[:, 1] < bad.shape[1])
         bad[ij[ok, 0], ij[ok, 1]] = True
-    if not bad.any():
-        return np.ones_like(bad)
-    # distance (m) from each cell centre to the nearest bad cell centre; the disk must hold none
-    clearance = ndimage.distance_transform_edt(~bad) * geo.resolution
-    return clearance > radius + 1e-9  # a bad cell centre on the disk's rim counts as inside
+    standable = ~lethal & ~bad
+    if bad.any():
+        # distance (m) from each cell centre to the nearest bad cell centre; the disk must hold none
+        clearance = ndimage.distance_transform_edt(~bad) * geo.resolution
+        standable &= clearance > radius + 1e-9  # a bad cell centre on the disk's rim counts as inside
+    rest = radius - float(getattr(costmap, "inflation", 0.0))
+    if rest > 0 and lethal.any():
+        standable &= ndimage.distance_transform_edt(~lethal) * geo.resolution > rest + 1e-9
+    return standable
 
 
 class NearestProbePlanner(ProbePlanner):

@@ -25,12 +25,15 @@ class Costmap:
     lethal: np.ndarray  # (nx, ny) bool, after inflation
     unknown: np.ndarray  # (nx, ny) bool, no traversability estimate yet
     questionable: np.ndarray  # (nx, ny) bool, questionable class with unknown collapsibility
+    #: m: how far ``lethal`` was grown from the untraversable cells (the footprint radius plus
+    #: any planning margin): a cell outside ``lethal`` lies at least this far from all of them.
+    inflation: float = 0.0
 
     def copy(self) -> "Costmap":
         """A snapshot: :meth:`TerrainMapper.costmap` returns live arrays, updated in place by the
         mapper's next ``integrate``; copy to keep one."""
         return Costmap(self.geometry, self.cost.copy(), self.lethal.copy(), self.unknown.copy(),
-                       self.questionable.copy())
+                       self.questionable.copy(), self.inflation)
 
     def cost_at(self, xy: np.ndarray) -> np.ndarray:
         """Cost at (N, 2) positions (m); inf outside the map."""

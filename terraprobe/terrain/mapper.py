@@ -563,7 +563,7 @@ class TerrainMapper:
         if self._cost is None or self._cost_radius != radius:
             shape = geo.shape
             self._cost = Costmap(geo, np.empty(shape, np.float32), np.empty(shape, bool),
-                                 np.empty(shape, bool), np.empty(shape, bool))
+                                 np.empty(shape, bool), np.empty(shape, bool), radius)
             self._cost_radius = radius
             self._pending = Box.full(shape)
         elif self._cost_fresh:

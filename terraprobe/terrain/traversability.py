@@ -108,7 +108,7 @@ def costmap_from_traversability(
         probed = np.zeros(geometry.shape, dtype=bool)
     cost, lethal, unknown, questionable = costmap_layers(
         traversability, region, probed, footprint_radius_m / geometry.resolution, lethal_below)
-    return Costmap(geometry, cost, lethal, unknown, questionable)
+    return Costmap(geometry, cost, lethal, unknown, questionable, float(footprint_radius_m))
 
 
 def inflate(lethal: np.ndarray, radius_cells: float) -> np.ndarray:

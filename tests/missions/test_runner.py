@@ -202,9 +202,10 @@ def test_bench_missions_tabulates_against_expectations(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     (row,) = summary["missions"]
     assert row["mission"] == "soft-but-walkable" and row["outcome"] == "reached"
-    # two presses: the first reads an intermediate C (~0.5), which speaks for 0.5 m until a
-    # second press agrees with it (probing.intermediate_coverage)
-    assert row["as_expected"] and row["unmet"] == [] and row["probes"] == 2 and row["falls"] == 0
+    # at least two presses: the first reads an intermediate C (~0.5), which speaks for 0.5 m
+    # until a second press 0.25 m deep agrees with it (probing.intermediate_coverage,
+    # probing.confirm_depth); the 2 m of grass beyond their reach may take a third
+    assert row["as_expected"] and row["unmet"] == [] and row["probes"] >= 2 and row["falls"] == 0
     assert summary["success_rate"] == 1.0
     assert (tmp_path / "soft-but-walkable" / "report.json").exists()
 
