@@ -159,3 +159,30 @@ def test_params_validate():
     assert NearestParams().spacing == 0.2 and NearestParams().footprint_radius is None
     # the behaviour passes cells already probing.inset deep: the planner adds none of its own
     assert NearestParams().inset == 0.0
+
+
+def test_lethal_ground_is_tested_against_the_costmaps_own_inflation():
+    """One untraversable cell at (20, 20) of a 0.05 m grid, grown by 0.4 m (the footprint plus
+    the planning margin): a stand of radius 0.35 m is fine 0.45 m from it (its centre is outside
+    the grown cells, so the disk holds no untraversable cell) and not 0.35 m from it (inside
+    them: no path ends there). Growing the grown cells by the disk again would have asked for
+    0.75 m. On a costmap grown by nothing the disk itself must clear the cell: 0.30 m is too
+    near, 0.40 m is not."""
+    from terraprobe.plugins.planners import standable_mask
+    from terraprobe.terrain.costmap import Costmap
+    from terraprobe.terrain.grid import GridGeometry
+    from terraprobe.terrain.traversability import inflate
+
+    raw = np.zeros((60, 40), dtype=bool)
+    raw[20, 20] = True
+    geo = GridGeometry((0.0, 0.0), RES, raw.shape)
+    none = np.zeros_like(raw)
+    for inflation in (0.4, 0.0):
+        lethal = inflate(raw, inflation / RES)
+        cost = np.where(lethal, np.inf, 1.0).astype(np.float32)
+        cm = Costmap(geo, cost, lethal, none, none, inflation)
+        ok = standable_mask(cm, (0, 60, 0, 40), 0.35)
+        if inflation:
+            assert ok[29, 20] and not ok[27, 20]  # 0.45 m and 0.35 m from the cell
+        else:
+            assert ok[28, 20] and not ok[26, 20]  # 0.40 m and 0.30 m
