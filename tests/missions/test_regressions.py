@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from terraprobe.expectations import unmet_expectations
@@ -134,3 +135,30 @@ def test_a_turn_beside_a_block_does_not_swing_the_legs_into_it(mission_runs):
     x, y = (float(v) for v in refusals[0].rsplit("(", 1)[1].rstrip(")").split(", "))
     assert abs(x - 3.5) < 0.15 and abs(y + 2.39) < 0.15
     assert unmet_expectations(run.mission, report) == []
+
+
+def _closest_approach(run, centre: tuple[float, float]) -> float:
+    """m: the least distance of the base centre, tick by tick, from ``centre``."""
+    xy = np.array([s.xy for s in run.snapshots])
+    return float(np.hypot(xy[:, 0] - centre[0], xy[:, 1] - centre[1]).min())
+
+
+def test_a_rock_field_on_the_line_is_walked_round(mission_runs):
+    """10 cm rocks in a 1.2 m circle across the line: the step gate reads them as ground the
+    trot cannot walk, and the robot goes round without a probe (its base centre stays more than
+    1 m from the field's centre, its feet on the field's rim at most)."""
+    run = mission_runs(str(HERE / "rock-field-on-the-line.yaml"))
+    report = run.report
+    assert report["outcome"] == "reached", report["reason"]
+    assert report["falls"] == [] and report["safety_violations"] == [] and report["probes"] == []
+    assert _closest_approach(run, (5.0, 0.0)) > 1.0
+    assert unmet_expectations(run.mission, report) == []
+
+
+def test_without_the_step_gate_the_robot_walks_onto_the_rocks_and_falls(mission_runs):
+    """The contrast, ``terrain.geometry.critical_step: null``: slope and roughness alone read
+    the field as walkable, the robot walks straight in and falls among the rocks."""
+    run = mission_runs(str(HERE / "rock-field-on-the-line.yaml"), "terrain.geometry.critical_step=null")
+    assert run.report["outcome"] == "fell"
+    x, y = run.report["falls"][0]["at"]
+    assert np.hypot(x - 5.0, y) < 1.2
