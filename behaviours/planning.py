@@ -208,7 +208,7 @@ def _ahead_of(path: Path, start: tuple[float, float]) -> tuple[int, np.ndarray] 
 class SelectProbePoint(MissionBehaviour):
     """The probe planner's point for ``region`` among the cells worth pressing next (writes
     ``target``): those no press speaks for yet, ``probing.inset`` deep inside the region, or
-    ``probing.confirm_depth`` deep while an intermediate reading awaits confirmation
+    ``probing.confirm_depth`` deep while a reading in doubt awaits confirmation
     (:meth:`terraprobe.terrain.TerrainMapper.probe_candidates`), and not avoided already;
     FAILURE when none fits."""
 
@@ -226,7 +226,7 @@ class SelectProbePoint(MissionBehaviour):
         if len(ij) == 0:
             if len(services.mapper.unprobed_cells(rid)) == 0:
                 return self.fail(f"region {rid}: every cell already probed")
-            return self.fail(f"region {rid}: no cell left to press (deep enough for an intermediate reading, "
+            return self.fail(f"region {rid}: no cell left to press (deep enough inside the region, "
                              "not given up on)")
         cells = services.mapper.map.geometry.cell_to_world(ij)
         reach = tuple(services.mission.probing.reach)

@@ -326,16 +326,16 @@ class TerrainMapper:
         if not target.any():
             return
         worst = np.full(box.shape, np.nan, dtype=np.float32)
-        # depths matter only for an intermediate reading (_reach): spare the distance transform
-        depths = (self._press_depths(r.id, r.probes) if any(self._doubtful(p[2]) for p in r.probes)
+        # depths matter only where a reading may be in doubt (_reach): spare the distance transform
+        depths = (self._press_depths(r.id, r.probes) if not all(self._lethal(p[2]) for p in r.probes)
                   else [0.0] * (len(r.probes) + 1))
         for k, (x, y, c) in enumerate(r.probes):
             reach = self._reach(r.probes, k, depths)
             near = target & self._within_coverage(box, (x, y), reach)
-            if self._doubtful(c) and reach < float(self.config.probe_coverage):
+            if self._doubtful(c, depths[k], depths[-1]) and reach < float(self.config.probe_coverage):
                 c = max(c, 1.0 - self.config.lethal_below)  # doubt is not walkable: lethal until confirmed
             worst[near] = np.fmax(worst[near], c)
-        lethal = [(x, y, c) for x, y, c in r.probes if 1.0 - c <= self.config.lethal_below]
+        lethal = [(x, y, c) for x, y, c in r.probes if self._lethal(c)]
         if lethal:
             rest = target & np.isnan(worst) & self._lethal_spread(r, [(x, y) for x, y, _ in lethal], box)
             worst[rest] = max(c for _, _, c in lethal)
@@ -367,20 +367,33 @@ class TerrainMapper:
         spread = np.isin(labels, keep[keep > 0]) & cells
         return spread[over.i0 - box.i0:over.i1 - box.i0, over.j0 - box.j0:over.j1 - box.j0]
 
-    def _doubtful(self, c: float) -> bool:
-        """Whether a press reading C is intermediate: neither firm nor lethal (and the
-        intermediate rule is on)."""
-        return (self.config.intermediate_coverage is not None and c > FIRM_BELOW
-                and 1.0 - c > self.config.lethal_below)
+    def _lethal(self, c: float) -> bool:
+        """Whether a press reading C makes its ground lethal (1 - C at or below ``lethal_below``)."""
+        return 1.0 - c <= self.config.lethal_below
+
+    def _doubtful(self, c: float, depth: float, deepest: float) -> bool:
+        """Whether a press reading C, ``depth`` m inside its region (whose deepest cell lies
+        ``deepest`` m in), is in doubt (and the intermediate rule is on): an intermediate
+        reading, neither firm nor lethal; or a firm one from a press at the region's rim,
+        shallower than ``probe_inset`` (or than the region goes, for a thinner region), where the
+        tip may rest on the ground beside the patch (a pit's rim reads hard). A lethal reading is
+        never in doubt: believing it costs a detour, never a fall. With ``confirm_depth`` None
+        the depths are all 0 and only intermediate readings are in doubt."""
+        if self.config.intermediate_coverage is None or self._lethal(c):
+            return False
+        if c > FIRM_BELOW:
+            return True
+        return depth < min(float(self.config.probe_inset), deepest) - 1e-9
 
     def _reach(self, probes: list, k: int, depths: list[float]) -> float:
-        """How far (m) press ``k`` of ``probes`` speaks: ``probe_coverage`` when its C is firm
-        (at most :data:`FIRM_BELOW`) or lethal, or when another press within ``probe_coverage``
-        of it agrees with it (within :data:`PROBES_AGREE`) and one of the two is deep enough
-        (``depths``, m inside the region: :meth:`_confirms`); else ``intermediate_coverage``."""
+        """How far (m) press ``k`` of ``probes`` speaks: ``probe_coverage`` when its reading is
+        not in doubt (:meth:`_doubtful`: lethal, or firm from a press deep enough inside the
+        region), or when another press within ``probe_coverage`` of it agrees with it (within
+        :data:`PROBES_AGREE`) and one of the two is deep enough (``depths``, m inside the region,
+        the region's deepest last: :meth:`_confirms`); else ``intermediate_coverage``."""
         coverage, doubt = float(self.config.probe_coverage), self.config.intermediate_coverage
         x, y, c = probes[k]
-        if doubt is None or c <= FIRM_BELOW or 1.0 - c <= self.config.lethal_below:
+        if doubt is None or not self._doubtful(c, depths[k], depths[-1]):
             return coverage
         for j, other in enumerate(probes):
             if j != k and other is not None and math.hypot(other[0] - x, other[1] - y) <= coverage \
@@ -420,18 +433,20 @@ class TerrainMapper:
         return out + [float(depth.max()) if depth.size else 0.0]
 
     def needs_deep_press(self, region_id: int, depth_of: tuple[Box, np.ndarray] | None = None) -> bool:
-        """Whether region ``region_id`` holds an intermediate reading that no press has confirmed
+        """Whether region ``region_id`` holds a reading in doubt (:meth:`_doubtful`: an
+        intermediate one, or a firm one from its rim) that no press has confirmed
         (:meth:`_reach`) and that only a deep press can confirm (it lies shallower than
         ``confirm_depth`` itself): its next press should be a deep one. ``depth_of``: the
         region's :meth:`region_depth`, if the caller has it."""
         r = self.regions.region(region_id)
         probes = [p for p in r.probes if p is not None]
         if (self.config.probe_coverage is None or self.config.confirm_depth is None
-                or not any(self._doubtful(p[2]) for p in probes)):
+                or self.config.intermediate_coverage is None or all(self._lethal(p[2]) for p in probes)):
             return False
         depths = self._press_depths(region_id, probes, depth_of)
         coverage = float(self.config.probe_coverage)
-        waiting = [k for k, p in enumerate(probes) if self._doubtful(p[2]) and self._reach(probes, k, depths) < coverage]
+        waiting = [k for k, p in enumerate(probes)
+                   if self._doubtful(p[2], depths[k], depths[-1]) and self._reach(probes, k, depths) < coverage]
         return bool(waiting) and not any(self._confirms(depths[k], depths) for k in waiting)
 
     def _within_coverage(self, box: Box, at: tuple[float, float], radius: float | None = None) -> np.ndarray:
@@ -498,13 +513,14 @@ class TerrainMapper:
         else:
             at = (float(at[0]), float(at[1]))
             probes = [p for p in r.probes if p is not None] + [(at[0], at[1], c)]
-            reach = self._reach(probes, len(probes) - 1, self._press_depths(region_id, probes))
+            depths = self._press_depths(region_id, probes)
+            reach = self._reach(probes, len(probes) - 1, depths)
             near = cells & self._within_coverage(box, at, reach)
             press_cells(coll, cvar, near, c)
-            # with an intermediate reading in the region its cells are worked out afresh from
-            # all the presses after set_probe below (doubt, until confirmed, reads as lethal)
-            doubt = any(self._doubtful(p[2]) for p in probes)
-            if not doubt and 1.0 - c <= self.config.lethal_below:  # lethal: also the cells no press speaks for
+            # with a reading in doubt in the region its cells are worked out afresh from all
+            # the presses after set_probe below (doubt, until confirmed, reads as lethal)
+            doubt = any(self._doubtful(p[2], depths[k], depths[-1]) for k, p in enumerate(probes))
+            if not doubt and self._lethal(c):  # lethal: also the cells no press speaks for
                 # ... that are as sure of their class, joined to the pressed ground
                 seed_cells(coll, cvar, cells & ~near & self._lethal_spread(r, [at], box), c,
                            COLLAPSIBILITY_MEASUREMENT_VARIANCE)
@@ -517,7 +533,7 @@ class TerrainMapper:
         else:
             mean, var = max(c, r.collapsibility), COLLAPSIBILITY_MEASUREMENT_VARIANCE
         self.regions.set_probe(region_id, mean, var, None if whole else (at[0], at[1], c))
-        if not whole and any(self._doubtful(p[2]) for p in r.probes if p is not None):
+        if not whole and doubt:
             self._seed(self.regions.region(region_id), box, cells, overwrite=True)
         self._update_traversability(box)
 
@@ -533,7 +549,8 @@ class TerrainMapper:
     def probe_candidates(self, region_id: int) -> np.ndarray:
         """(N, 2) int indices of the cells of region ``region_id`` worth pressing next: those no
         press speaks for, at least ``probe_inset`` m deep inside the region (all of them when
-        none is that deep); while an intermediate reading awaits a deep press
+        none is that deep: a thin strip, or the rim left round ground pressed already, where a
+        firm reading is doubt, :meth:`_doubtful`); while a reading in doubt awaits a deep press
         (:meth:`needs_deep_press`), only those ``confirm_depth`` deep (or as deep as the region
         goes): a shallower press could not confirm it. Empty when there is none."""
         ij = self.unprobed_cells(region_id)

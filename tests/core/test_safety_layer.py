@@ -255,3 +255,21 @@ def test_a_give_up_near_a_point_avoids_the_unprobed_ground_within_a_metre_of_it(
     assert layer[10, 20] == 0  # x = 0.525: pressed
     assert layer[16, 20] == UNPROBED  # x = 0.825: 0.525 m from the press, 1.075 m from the give-up
     assert layer[22, 20] == AVOIDED  # x = 1.125: 0.775 m from where it gave up
+
+
+def test_a_region_given_up_on_tick_after_tick_is_logged_once_per_five_seconds(services):
+    """Given up on piece by piece, a region is given up on every tick: 31 ticks of 0.2 s (0 to
+    6 s of mission time) log it at 0 s and again at 5 s (``LOG_EVERY_S``), not 31 times; the
+    feedback names the place every tick."""
+    from terraprobe.behaviours.probing import LOG_EVERY_S, AvoidRegion
+    from terraprobe.testing import build_behaviour, make_context, ticks, write
+
+    rid = _plant_region(services)
+    context = make_context(services)
+    write(context, region=rid)
+    give_up = build_behaviour(AvoidRegion, {}, context=context)
+    rows = ticks(give_up, 31, dt=0.2)
+    assert all(r.status == py_trees.common.Status.SUCCESS for r in rows)
+    logged = [t for t, e in services.log.events if e == f"region {rid} could not be probed: avoided"]
+    assert LOG_EVERY_S == 5.0 and logged == pytest.approx([0.0, 5.0])
+    assert give_up.feedback_message.startswith(f"region {rid} could not be probed: avoided near (")

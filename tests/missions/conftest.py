@@ -41,7 +41,9 @@ class Run:
         return next((s for s in self.snapshots if predicate(s)), None)
 
 
-def _patch_masks(mission, geometry):
+def patch_masks(mission, geometry):
+    """Patch name -> bool per cell of ``geometry``: the cell's centre lies in the patch (the
+    world's ground truth)."""
     xs, ys = geometry.cell_centres()
     return {p.name: p.area.contains(xs, ys) for p in sim_world(mission).patches}
 
@@ -51,7 +53,7 @@ def run_mission(name: str, out_dir: Path, overrides=(), record: bool = False, ma
     loaded = load_mission(name, list(overrides), registry)
     runner = MissionRunner(loaded, registry, out_dir=out_dir, record=record)
     runner.setup()
-    masks = _patch_masks(loaded.mission, runner.mapper.map.geometry)
+    masks = patch_masks(loaded.mission, runner.mapper.map.geometry)
     run = Run(loaded.mission, {}, runner=runner)
     geo = runner.mapper.map.geometry
     while runner.outcome is None and runner.ticks < max_ticks:

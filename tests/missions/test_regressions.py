@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from terraprobe.expectations import unmet_expectations
+from tests.missions.conftest import patch_masks
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
@@ -37,20 +38,21 @@ def test_with_the_papers_one_press_per_region_the_robot_walks_in(mission_runs):
 
 def test_presses_at_a_pits_rim_do_not_confirm_each_other(mission_runs):
     """Plants over a pit: the first press lands within 0.2 m of the edge and reads about half
-    the force of hard ground (intermediate). A second press as shallow may not confirm it, and
-    none ``probing.confirm_depth`` (0.25 m) deep is reachable from a stand beside the first
-    one's doubt: the region is given up on and walked round, never entered."""
+    the force of hard ground (intermediate): doubt, lethal for 0.5 m. The next press must lie
+    ``probing.confirm_depth`` (0.25 m) deep; it reads the pit (C near 1) and the robot goes
+    round, never entering. A later press on a sliver of plants at the pit's far rim (5 mm inside
+    it) rests on the hard rim and reads C = 0: a firm reading at the region's rim is doubt too,
+    and no cell of the pit is read walkable (before the rim rule, 1153 of them were)."""
     run = mission_runs(str(HERE / "pit-rim-presses.yaml"))
     report = run.report
     assert report["outcome"] == "reached", report["reason"]
     assert report["falls"] == [] and report["regions_entered"] == [] and report["safety_violations"] == []
-    first, *rest = [p for p in report["probes"] if p["collapsibility"] is not None]
+    first, deep, *rest = [p for p in report["probes"] if p["collapsibility"] is not None]
     assert 0.2 < first["collapsibility"] < 0.8 and first["at"][0] - 4.86 < 0.2
-    assert all(p["collapsibility"] >= 0.8 for p in rest)  # no second soft reading cleared the pit
-    gave_up = [t for t, e in report["events"] if e.startswith("region 1 could not be probed")]
-    assert gave_up
-    # given up on piece by piece, tick after tick: one line per 5 s of mission time, not per tick
-    assert all(b - a >= 5.0 for a, b in zip(gave_up, gave_up[1:]))
+    assert deep["collapsibility"] >= 0.8 and deep["at"][0] - 4.86 >= 0.25
+    pit = patch_masks(run.mission, run.runner.mapper.map.geometry)["covered-pit"]
+    said = run.runner.mapper.map["collapsibility"][pit]
+    assert np.isfinite(said).sum() > 1000 and np.nanmin(said) >= 0.8  # no press cleared pit ground
     assert unmet_expectations(run.mission, report) == []
 
 

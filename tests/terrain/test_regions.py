@@ -355,3 +355,33 @@ def test_a_firm_press_confirms_no_intermediate_one():
     assert coll[21, 9] == pytest.approx(0.05)  # x = 1.075: 0.575 m from the first, beyond its 0.5
     assert coll[15, 9] == pytest.approx(0.8)  # x = 0.775: the doubt stands (the worse)
     assert coll[30, 9] == pytest.approx(0.05)
+
+
+def test_a_firm_press_at_the_rim_is_doubt_until_a_deep_press_agrees():
+    """C = 0 pressed in the strip's edge cell (j = 0: its centre 0.05 m from the outside cell
+    j = -1's, shallower than ``probe_inset`` 0.15 m), where the tip may rest on the hard rim of a
+    pit: lethal (1 - ``lethal_below`` = 0.8) within ``intermediate_coverage`` 0.5 m, nothing
+    beyond, and the next press must lie ``confirm_depth`` (0.25 m) deep. A firm press there
+    (C = 0.05, 0.475 m from the first, within ``PROBES_AGREE``) confirms it: both speak their
+    2 m, and where both reach the worse, 0.05, stands."""
+    mapper, codes = _band_mapper(2.0)
+    (rid,) = mapper.regions.ids()
+    coll = mapper.map["collapsibility"]
+    mapper.apply_probe(rid, 0.0, at=(1.5, 0.025))
+    assert coll[30, 0] == pytest.approx(0.8)  # (1.525, 0.025): 0.025 m from the press
+    assert np.isnan(coll[30, 12])  # (1.525, 0.625): 0.6 m from it, beyond 0.5
+    assert mapper.needs_deep_press(rid)
+    ij = mapper.probe_candidates(rid)
+    assert len(ij) and (ij[:, 1] >= 4).all() and (ij[:, 1] <= 15).all()
+    mapper.apply_probe(rid, 0.05, at=(1.5, 0.5))
+    assert not mapper.needs_deep_press(rid)
+    assert coll[30, 0] == pytest.approx(0.05) and coll[30, 12] == pytest.approx(0.05)
+    # without the depth rule a firm press speaks for its 2 m at once, wherever it lies
+    from terraprobe.terrain.config import MapperConfig
+
+    mapper = TerrainMapper(mapper.geometry, MapperConfig(confirm_depth=None))
+    mapper.map["semantic/plants"][...] = 1.0
+    mapper.relabel(codes, Box(0, 120, 0, 20))
+    mapper.apply_probe(rid, 0.0, at=(1.5, 0.025))
+    assert mapper.map["collapsibility"][30, 12] == 0.0 and not mapper.needs_deep_press(rid)
+
