@@ -17,7 +17,7 @@ from terraprobe.terrain.collapsibility import (
 from terraprobe.terrain.costmap import Costmap, cost_from_traversability
 from terraprobe.terrain.elevation import HEIGHT_VARIANCE_FLOOR, cell_heights, point_height_variance
 from terraprobe.terrain.fusion import fuse, fuse_into
-from terraprobe.terrain.geometry import MIN_VALID_FRACTION, PlaneFit, plane_fit, window_cells
+from terraprobe.terrain.geometry import MIN_VALID_FRACTION, PlaneFit, ground_plane_fit, plane_fit, window_cells
 from terraprobe.terrain.grid import GridGeometry, GridMap, regrid_array
 from terraprobe.terrain.growth import GrowingGrid, MapGrowth, MapMemory
 from terraprobe.terrain.mapper import TerrainMapper
@@ -90,6 +90,7 @@ __all__ = [
     "hierarchical_traversability",
     "inflate",
     "optical_pose",
+    "ground_plane_fit",
     "plane_fit",
     "point_height_variance",
     "regrid_array",

@@ -12,7 +12,9 @@ valid mask and NaN heights set to 0), so invalid cells drop out by their count. 
   i.i.d. Gaussian height noise of std ``sigma`` ``E[roughness^2] = sigma^2`` exactly.
 
 A cell's slope and roughness are NaN when it has no elevation, when its window holds fewer than
-``max(4, MIN_VALID_FRACTION k^2)`` valid cells, or when those cells are collinear.
+``max(4, MIN_VALID_FRACTION k^2)`` valid cells, or when those cells are collinear. Cells left out
+(``exclude``: the mapper leaves out vegetation) count as invalid in every window, but a cell left
+out that has an elevation still gets its window's plane.
 """
 
 from __future__ import annotations
@@ -49,15 +51,19 @@ def plane_fit(
     resolution: float,
     k: int,
     elevation_variance: np.ndarray | None = None,
+    exclude: np.ndarray | None = None,
 ) -> PlaneFit:
     """Slope (rad) and roughness (m) of every cell of ``elevation`` (m, NaN = unknown).
 
+    ``exclude`` (bool): cells whose heights enter no window (vegetation: blade tops, not the
+    ground); they still get the plane of the cells round them, the ground estimate.
     Cells near the array's edge see a truncated window (outside counts as unknown). Variances are
     first-order: with ``s2`` the mean elevation variance in the window,
     ``var(b), var(c) ~ s2 / (N var(x))``, ``var(slope) ~ (var(b) + var(c)) / 2 / (1 + g^2)^2``
     (``g`` the gradient), ``var(roughness) ~ (roughness^2 + s2) / (2 (N - 3))``.
     """
-    m = np.isfinite(elevation)
+    own = np.isfinite(elevation)
+    m = own if exclude is None else own & ~exclude
     nan = np.full(elevation.shape, np.nan, dtype=np.float32)
     if not m.any():
         return PlaneFit(nan, nan.copy(), nan.copy(), nan.copy(), nan.copy(), nan.copy())
@@ -74,7 +80,7 @@ def plane_fit(
     n = box(mf)
     with np.errstate(invalid="ignore", divide="ignore"):
         count = n * (k * k)
-        ok = m & (count >= max(4.0, MIN_VALID_FRACTION * k * k) - 1e-6)
+        ok = own & (count >= max(4.0, MIN_VALID_FRACTION * k * k) - 1e-6)
         inv = np.where(ok, 1.0 / np.where(ok, n, 1.0), np.nan)
         mx, my, mz = box(x) * inv, box(y) * inv, box(z) * inv
         cxx = box(x * x) * inv - mx * mx
@@ -102,3 +108,24 @@ def plane_fit(
             slope_var = rough_var = np.full(elevation.shape, np.nan)
     out = [np.where(ok, a, np.nan).astype(np.float32) for a in (slope, roughness, slope_var, rough_var, b, c)]
     return PlaneFit(*out)
+
+
+def ground_plane_fit(
+    elevation: np.ndarray,
+    resolution: float,
+    k: int,
+    elevation_variance: np.ndarray | None,
+    vegetation: np.ndarray,
+) -> PlaneFit:
+    """:func:`plane_fit` on the ground alone: the heights of ``vegetation`` cells (bool: blade
+    tops and leaves, which a plane through them reads as steep and rough) enter no window, and
+    every cell takes the plane of the ground cells round it. Where a window holds too little
+    ground (inside a bush, whose class the map judges it by), the plane through every cell."""
+    if not vegetation.any():
+        return plane_fit(elevation, resolution, k, elevation_variance)
+    ground = plane_fit(elevation, resolution, k, elevation_variance, exclude=vegetation)
+    missing = np.isnan(ground.slope) & np.isfinite(elevation)
+    if not missing.any():
+        return ground
+    every = plane_fit(elevation, resolution, k, elevation_variance)
+    return PlaneFit(*(np.where(missing, a, g) for g, a in zip(ground, every)))

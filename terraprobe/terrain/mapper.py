@@ -44,7 +44,7 @@ from terraprobe.terrain.config import FIRM_BELOW, SPREAD_RIM_CELLS, MapperConfig
 from terraprobe.terrain.costmap import Costmap
 from terraprobe.terrain.elevation import cell_heights, fuse_elevation, point_height_variance
 from terraprobe.terrain.fusion import fuse
-from terraprobe.terrain.geometry import plane_fit, window_cells
+from terraprobe.terrain.geometry import ground_plane_fit, window_cells
 from terraprobe.terrain.grid import GridGeometry, GridMap
 from terraprobe.terrain.growth import GrowingGrid, MapGrowth, MapMemory, Moved
 from terraprobe.terrain.projection import depth_to_points
@@ -197,15 +197,15 @@ class TerrainMapper:
         upd = box.grow(h, geo.shape)
         data = upd.grow(h, geo.shape)
         elevation, variance = self.map["elevation"][data.slices], self.map["elevation_variance"][data.slices]
-        fit = plane_fit(elevation, geo.resolution, self.window, variance)
+        evidence = np.zeros(data.shape, dtype=bool)
+        with np.errstate(invalid="ignore"):
+            for cls in self._semantic:
+                evidence |= self.map[layer_name(cls)][data.slices] >= SEE_THROUGH_EVIDENCE
+        fit = ground_plane_fit(elevation, geo.resolution, self.window, variance, evidence)
         inner = upd.within(data)
         for name, arr in zip(("slope", "roughness", "slope_variance", "roughness_variance"), fit):
             self.map[name][upd.slices] = arr[inner]
-        exclude = np.zeros(data.shape, dtype=bool)
-        with np.errstate(invalid="ignore"):
-            for cls in self._semantic:
-                exclude |= self.map[layer_name(cls)][data.slices] >= SEE_THROUGH_EVIDENCE
-        exclude = see_through_fringe(exclude)
+        exclude = see_through_fringe(evidence)
         step = step_height(elevation, variance, self.window, geo.resolution, fit.gradient_x, fit.gradient_y, exclude)
         self.map["step"][upd.slices] = step[inner]
         self._update_traversability(dirty.union(upd))

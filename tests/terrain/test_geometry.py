@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from terraprobe.terrain import plane_fit, window_cells
+from terraprobe.terrain import ground_plane_fit, plane_fit, window_cells
 
 RES = 0.05
 
@@ -70,3 +70,29 @@ def test_variances_are_positive_with_elevation_variance():
     z = np.zeros((20, 20), np.float32)
     fit = plane_fit(z, RES, 5, np.full((20, 20), 1e-4, np.float32))
     assert np.all(fit.slope_variance[2:-2, 2:-2] > 0) and np.all(fit.roughness_variance[2:-2, 2:-2] > 0)
+
+
+def test_vegetation_heights_enter_no_plane_fit():
+    """Ground rising 0.1 m per m along x (slope atan 0.1 = 0.0997 rad), and a bush 0.3 m tall
+    on it over rows i = 20..39 (vegetation). A plane through every cell reads the bush's edge as
+    a 0.3 m wall: steep and rough, in the bush and on the ground beside it. On the ground alone,
+    a cell whose 7 x 7 window holds at least 15 ground cells (0.3 of 49: three rows), in the bush
+    or beside it, takes the ground's plane (slope 0.0997 rad, roughness 0). Rows 21, 22, 37 and
+    38 hold two ground rows or one, and keep the plane through every cell (the map judges them by
+    their class); so do the rows deep in the bush, where that plane is the bush's flat top."""
+    k = 7
+    x = np.arange(60) * RES
+    z = np.tile((0.1 * x)[:, None], (1, 30)).astype(np.float32)
+    bush = np.zeros(z.shape, dtype=bool)
+    bush[20:40] = True
+    z[bush] += 0.3
+    every = plane_fit(z, RES, k)
+    ground = ground_plane_fit(z, RES, k, None, bush)
+    for i in (17, 18, 19, 20, 39, 40, 41, 42):  # the bush's edge rows and the ground beside them
+        assert every.slope[i, 15] > 0.3 and every.roughness[i, 15] > 0.03  # 0.50 to 0.95 rad here
+        assert ground.slope[i, 15] == pytest.approx(math.atan(0.1), abs=1e-4)
+        assert ground.roughness[i, 15] == pytest.approx(0.0, abs=1e-4)
+    for i in (21, 22, 37, 38, 26, 30, 33):
+        assert ground.slope[i, 15] == every.slope[i, 15] and ground.roughness[i, 15] == every.roughness[i, 15]
+    assert ground.slope[30, 15] == pytest.approx(math.atan(0.1), abs=1e-4)
+    assert np.array_equal(ground_plane_fit(z, RES, k, None, np.zeros_like(bush)).slope, every.slope, equal_nan=True)

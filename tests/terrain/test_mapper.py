@@ -13,9 +13,10 @@ from terraprobe.terrain import (
     GridGeometry,
     TerrainMapper,
     costmap_from_traversability,
+    ground_plane_fit,
     optical_pose,
-    plane_fit,
 )
+from terraprobe.terrain.step import SEE_THROUGH_EVIDENCE
 
 
 def snapshot(mapper):
@@ -135,7 +136,11 @@ def test_incremental_results_equal_whole_map_results(helpers):
         if k == 3:
             mapper.apply_probe(mapper.regions.ids()[0], 0.95)
     cm = mapper.costmap(0.2)
-    full = plane_fit(mapper.map["elevation"], geo.resolution, mapper.window)
+    with np.errstate(invalid="ignore"):  # class evidence: heights that enter no plane fit
+        vegetation = (mapper.map["semantic/plants"] >= SEE_THROUGH_EVIDENCE) | (mapper.map["semantic/water"] >= SEE_THROUGH_EVIDENCE)
+    assert vegetation.any()
+    full = ground_plane_fit(mapper.map["elevation"], geo.resolution, mapper.window,
+                            mapper.map["elevation_variance"], vegetation)
     np.testing.assert_allclose(mapper.map["slope"], full.slope, atol=1e-5, equal_nan=True)
     np.testing.assert_allclose(mapper.map["roughness"], full.roughness, atol=1e-5, equal_nan=True)
     ref = costmap_from_traversability(geo, mapper.map["traversability"], 0.2, 0.2, mapper.map["region"],
