@@ -9,11 +9,13 @@ ticks. ``tick_overhead_live_ms``: the same subtraction on the live ticks themsel
 rendering, mapping and physics run between and inside them and leave the CPU caches cold (a
 trivial ten-node py_trees tree costs several times as much right after such work as warm).
 ``mission_rtf``: simulated seconds per wall second for the paper's simulation mission with
-everything on (camera at 5 Hz rendered by the rig's camera processes, segmenter, mapping,
-planning, probing, rerun recording), median of ``repeats`` runs (3); ``mission_rtf_learned`` the
-same with the learned segmenter (``plugins.segmenter.use=learned``) in place of the mission's
-``oracle``; ``mission_rtf_learned_2hz`` the learned segmenter with the camera, and so the whole
-perception (segmenting and mapping each frame), at the paper's 2 Hz (:data:`LEARNED_2HZ`).
+everything on (camera at 5 Hz rendered by the rig's camera processes, mapping, planning,
+probing, rerun recording) and the true labels (:data:`TRUE_LABELS`: the figure without the
+network's cost, comparable with earlier rounds), median of ``repeats`` runs (3);
+``mission_rtf_learned`` the mission as it ships, with the learned segmenter
+(``plugins.segmenter.use=learned``); ``mission_rtf_learned_2hz`` the learned segmenter with the
+camera, and so the whole perception (segmenting and mapping each frame), at the paper's 2 Hz
+(:data:`LEARNED_2HZ`). The tick overheads, which leave perception out, run with the true labels too.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ import numpy as np
 import py_trees
 
 
+#: The true labels in place of the segmenter the mission names (``terraprobe.testing.TRUE_LABELS``).
+TRUE_LABELS: tuple[str, ...] = ("plugins.segmenter.use=oracle",)
 #: The learned segmenter with the camera at the paper's 2 Hz: every frame is segmented and mapped,
 #: 2.5 tree ticks apart.
 LEARNED_2HZ: tuple[str, ...] = ("plugins.segmenter.use=learned", "plugins.rig.with.camera_hz=2")
@@ -52,7 +56,7 @@ def _own_time(runner) -> float:
 
 def tick_overheads_ms(ticks: int = 60, repeats: int = 2) -> tuple[float, float]:
     """(without perception, live): medians in ms, see the module docstring."""
-    runner = _runner("plants-on-soft-soil", None, False)
+    runner = _runner("plants-on-soft-soil", None, False, TRUE_LABELS)
     perceive = [n for n in runner.tree.root.iterate() if n.name == "perceive"]
     live, steady = [], []
     try:
@@ -92,7 +96,7 @@ def run(repeats: int = 3) -> dict[str, float | str]:
     runs = [tick_overheads_ms() for _ in range(max(1, repeats))]
     rtfs, learned, slow, outcome, learned_outcome, slow_outcome = [], [], [], "", "", ""
     for _ in range(max(1, repeats)):  # alternating, so all see the same machine load
-        rtf, outcome = mission_rtf()
+        rtf, outcome = mission_rtf(TRUE_LABELS)
         rtfs.append(rtf)
         rtf, learned_outcome = mission_rtf(("plugins.segmenter.use=learned",))
         learned.append(rtf)

@@ -30,7 +30,9 @@ world:
 robot: {start: [0.0, 0.0, 0.0], speed: 0.4}
 goal: {position: [23.5, 0.0], tolerance: 0.3}
 plugins:
-  segmenter: {use: oracle}
+  # hsv, not learned: on this 35 m course the network more than doubles the wall time (2.4x in
+  # `terraprobe bench missions long-course --segmenters hsv,learned`); both meet the expect: below
+  segmenter: {use: hsv}
 limits: {sim_time: 400}
 expect:
   outcome: reached

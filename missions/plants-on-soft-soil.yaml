@@ -30,7 +30,7 @@ robot:
   speed: 0.4
 goal: {position: [14.0, 0.0], tolerance: 0.3}
 plugins:
-  segmenter: {use: oracle}
+  segmenter: {use: learned}
   path_planner: {use: dijkstra}
   probe_planner: {use: nearest}
   force_sensor: {use: sim, with: {noise_std: 1.5}}

@@ -21,7 +21,7 @@ world:
 robot: {model: aliengo, start: [0.0, 0.0, 0.0], speed: 0.4}
 goal: {position: [10.0, 0.0], tolerance: 0.3}
 plugins:
-  segmenter: {use: oracle}
+  segmenter: {use: learned}
   force_sensor: {use: sim, with: {noise_std: 1.5}}
 tree: default
 limits: {sim_time: 240}

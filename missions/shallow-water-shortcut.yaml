@@ -17,7 +17,7 @@ world:
 robot: {start: [0.0, 0.0, 0.0], speed: 0.4}
 goal: {position: [8.5, 0.0], tolerance: 0.3}
 plugins:
-  segmenter: {use: oracle}
+  segmenter: {use: learned}
 limits: {sim_time: 200}
 expect:
   outcome: reached

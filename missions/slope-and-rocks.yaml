@@ -17,7 +17,8 @@ world:
 robot: {start: [0.0, 0.0, 0.0], speed: 0.4}
 goal: {position: [13.0, 0.0], tolerance: 0.3}
 plugins:
-  segmenter: {use: oracle}
+  # hsv, not learned: nothing here is plants or water, the course is judged on geometry alone
+  segmenter: {use: hsv}
 limits: {sim_time: 200}
 expect:
   outcome: reached

@@ -18,7 +18,9 @@ world:
 robot: {start: [0.0, 0.0, 0.0], speed: 0.4}
 goal: {position: [8.5, 0.0], tolerance: 0.3}
 plugins:
-  segmenter: {use: oracle}
+  # hsv, not learned: the suite runs this mission twice (the same seed, the same run), and both
+  # segmenters meet the expect: below (`terraprobe bench missions --segmenters hsv,learned`)
+  segmenter: {use: hsv}
 limits: {sim_time: 200}
 expect:
   outcome: reached

@@ -20,7 +20,7 @@ world:
 robot: {start: [0.0, 0.0, 0.0], speed: 0.4}
 goal: {position: [7.5, 0.0], tolerance: 0.3}
 plugins:
-  segmenter: {use: oracle}
+  segmenter: {use: learned}
 limits: {sim_time: 150}
 expect:
   outcome: no_path

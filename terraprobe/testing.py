@@ -55,6 +55,7 @@ __all__ = [
     "FAR_RGB",
     "GROUND_RGB",
     "HARD_GROUND_N",
+    "TRUE_LABELS",
     "ArmTiming",
     "FakeRig",
     "FlatGroundCamera",
@@ -78,6 +79,11 @@ __all__ = [
 GROUND_RGB: tuple[int, int, int] = (128, 112, 96)
 #: RGB of a pixel whose ray meets no ground (above the horizon): neutral grey, no class's colour.
 FAR_RGB: tuple[int, int, int] = (200, 200, 200)
+#: The override that hands a mission the true labels (``oracle``) instead of the segmenter it
+#: names. The bundled missions run a real one (``learned`` or ``hsv``); a test of mechanics that
+#: perception does not touch (a plugin fault, the tree's lifecycle, the runner's files) pins
+#: this, so that what it checks neither waits on the network nor moves with its mistakes.
+TRUE_LABELS = "plugins.segmenter.use=oracle"
 #: N: what a press reads on plain hard ground by default, about what the pybullet arm pushes
 #: (1.1 x the default f_hard of 100 N): C = 0.
 HARD_GROUND_N = 110.0

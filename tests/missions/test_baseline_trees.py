@@ -6,13 +6,14 @@ from __future__ import annotations
 
 import pytest
 
+from terraprobe.testing import TRUE_LABELS
 from tests.missions.conftest import run_mission
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
 
 def test_periodic_presses_every_two_metres_and_walks_into_the_bush(tmp_path):
-    run = run_mission("plants-on-soft-soil", tmp_path, ["tree=periodic"])
+    run = run_mission("plants-on-soft-soil", tmp_path, [TRUE_LABELS, "tree=periodic"])
     report = run.report
     first = report["probes"][0]
     # straight down y = 0 from x = 0: 2 m walked, then a point 0.55 m further along the path
@@ -23,7 +24,7 @@ def test_periodic_presses_every_two_metres_and_walks_into_the_bush(tmp_path):
 
 
 def test_oracle_walks_round_what_would_collapse_without_probing(tmp_path):
-    run = run_mission("plants-on-soft-soil", tmp_path, ["tree=oracle"])
+    run = run_mission("plants-on-soft-soil", tmp_path, [TRUE_LABELS, "tree=oracle"])
     report = run.report
     assert report["outcome"] == "reached" and report["probes"] == []
     assert "bush" not in report["regions_entered"] and "deep-water" not in report["regions_entered"]

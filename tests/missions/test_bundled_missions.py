@@ -16,6 +16,7 @@ def test_bundled_mission_meets_its_expectations(mission_runs, name):
     run = mission_runs(name)
     assert run.mission.description, "every bundled mission states what should happen"
     assert run.mission.expect.outcome is not None
+    assert run.mission.plugins.segmenter.use in ("learned", "hsv"), "a real segmenter, not the true labels"
     assert unmet_expectations(run.mission, run.report) == []
     assert run.report["falls"] == []
     assert run.report["safety_violations"] == []

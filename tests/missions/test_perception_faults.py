@@ -12,6 +12,7 @@ import pytest
 from terraprobe.loader import load_mission
 from terraprobe.plugin_manager import load_registry
 from terraprobe.runner import MissionRunner
+from terraprobe.testing import TRUE_LABELS
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
@@ -21,7 +22,7 @@ FAULTS = "[{kind: frame_missing, start_s: 10, duration_s: 3}, {kind: depth_nan, 
 @pytest.fixture(scope="module")
 def run():
     registry = load_registry(autoload=False)
-    loaded = load_mission("plants-on-soft-soil", [f"plugins.rig={{use: faulty, with: {{wraps: {{use: pybullet}}, faults: {FAULTS}}}}}"], registry)
+    loaded = load_mission("plants-on-soft-soil", [TRUE_LABELS, f"plugins.rig={{use: faulty, with: {{wraps: {{use: pybullet}}, faults: {FAULTS}}}}}"], registry)
     runner = MissionRunner(loaded, registry)
     runner.setup()
     commands = []  # (t, forward m/s, yaw rate rad/s) the base is stepped with, every tick
@@ -65,7 +66,7 @@ def jumped():
     """The paper mission with odometry jumping 0.5 m along +x at 20 s and staying off."""
     registry = load_registry(autoload=False)
     faults = "[{kind: odom_jump, start_s: 20, duration_s: null, value: 0.5}]"
-    loaded = load_mission("plants-on-soft-soil", [f"plugins.rig={{use: faulty, with: {{wraps: {{use: pybullet}}, faults: {faults}}}}}"], registry)
+    loaded = load_mission("plants-on-soft-soil", [TRUE_LABELS, f"plugins.rig={{use: faulty, with: {{wraps: {{use: pybullet}}, faults: {faults}}}}}"], registry)
     runner = MissionRunner(loaded, registry)
     runner.setup()
     runner.run()

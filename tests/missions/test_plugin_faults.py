@@ -18,6 +18,7 @@ from terraprobe.loader import load_mission
 from terraprobe.plugin_manager import Component, load_registry
 from terraprobe.plugins_api import ProbeTarget
 from terraprobe.runner import MissionRunner
+from terraprobe.testing import TRUE_LABELS
 from terraprobe.types import ForceSample, Path, Segmentation
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
@@ -106,7 +107,7 @@ FAULTS = ("raises", "wrong-type", "bad-values", "hangs")
 def test_a_failing_plugin_stops_the_robot_and_is_named(kind, fault, tmp_path):
     registry = load_registry(autoload=False)
     registry.components[kind]["bad"] = Component(kind, "bad", KINDS[kind](fault), "bad-plugin", "bad-dist")
-    loaded = load_mission("plants-on-soft-soil", [f"plugins.{kind}.use=bad", "limits.sim_time=40"], registry)
+    loaded = load_mission("plants-on-soft-soil", [TRUE_LABELS, f"plugins.{kind}.use=bad", "limits.sim_time=40"], registry)
     runner = MissionRunner(loaded, registry, out_dir=tmp_path)
     runner.setup()
     runner.services.calls.timeout_s = CALL_BUDGET_S
@@ -153,7 +154,7 @@ def test_a_failing_behaviour_is_named(fault, tmp_path):
     registry = load_registry(autoload=False)
     registry.components["behaviour"]["bad"] = Component("behaviour", "bad", _behaviour(fault), "bad-plugin", "bad-dist")
     tree = "{sequence: probe-then-go, memory: false, children: [perceive, bad, plan-path, follow-path]}"
-    loaded = load_mission("plants-on-soft-soil", [f"tree={tree}", "limits.sim_time=20"], registry)
+    loaded = load_mission("plants-on-soft-soil", [TRUE_LABELS, f"tree={tree}", "limits.sim_time=20"], registry)
     runner = MissionRunner(loaded, registry, out_dir=tmp_path)
     runner.setup()
     if fault == "hangs":
@@ -192,7 +193,7 @@ def test_a_rig_that_raises_is_named(tmp_path):
 
     registry = load_registry(autoload=False)
     registry.components["rig"]["broken"] = Component("rig", "broken", BrokenRig, "broken-plugin", "broken-dist")
-    loaded = load_mission("plants-on-soft-soil", ["plugins.rig={use: broken, with: {faults: []}}", "limits.sim_time=20"], registry)
+    loaded = load_mission("plants-on-soft-soil", [TRUE_LABELS, "plugins.rig={use: broken, with: {faults: []}}", "limits.sim_time=20"], registry)
     runner = MissionRunner(loaded, registry, out_dir=tmp_path)
     runner.setup()
     runner.run()
@@ -216,7 +217,7 @@ def test_a_rig_that_hangs_is_named_and_stopped(tmp_path):
 
     registry = load_registry(autoload=False)
     registry.components["rig"]["stuck"] = Component("rig", "stuck", StuckRig, "stuck-plugin", "stuck-dist")
-    loaded = load_mission("plants-on-soft-soil", ["plugins.rig={use: stuck, with: {faults: []}}", "limits.sim_time=20"], registry)
+    loaded = load_mission("plants-on-soft-soil", [TRUE_LABELS, "plugins.rig={use: stuck, with: {faults: []}}", "limits.sim_time=20"], registry)
     runner = MissionRunner(loaded, registry, out_dir=tmp_path)
     runner.setup()
     runner.tick_timeout_s = TICK_BUDGET_S
@@ -244,7 +245,7 @@ def test_a_tree_factory_that_fails_when_built_is_named(fault, tmp_path):
 
     registry = load_registry(autoload=False)
     registry.components["tree"]["bad"] = Component("tree", "bad", factory, "bad-plugin", "bad-dist")
-    loaded = load_mission("plants-on-soft-soil", ["tree=bad"], registry)
+    loaded = load_mission("plants-on-soft-soil", [TRUE_LABELS, "tree=bad"], registry)
     runner = MissionRunner(loaded, registry, out_dir=tmp_path)
     with pytest.raises(PluginError, match="bad-plugin:tree 'bad'"):
         runner.setup()  # the CLI turns a PluginError into outcome aborted, the plugin named

@@ -102,7 +102,8 @@ def test_a_segmenters_halo_does_not_wall_the_robot_in(mission_runs):
     joins the bush's region. The lethal press (C = 1) speaks only for the cells sure of their
     class, so the halo stays questionable, a press there finds hard ground, and the robot goes
     round (before: the whole region lethal to within 0.2 m of the world's edge, ``no_path``)."""
-    run = mission_runs("plants-on-soft-soil", "plugins.segmenter.use=learned")
+    run = mission_runs("plants-on-soft-soil")
+    assert run.mission.plugins.segmenter.use == "learned"  # as it ships
     report = run.report
     assert report["outcome"] == "reached", report["reason"]
     assert report["falls"] == [] and report["safety_violations"] == []

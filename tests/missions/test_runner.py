@@ -14,6 +14,7 @@ from terraprobe.loader import load_mission
 from terraprobe.plugin_manager import Component, load_registry
 from terraprobe.rig import ArmPhase
 from terraprobe.runner import MissionRunner
+from terraprobe.testing import TRUE_LABELS
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 Status = py_trees.common.Status
@@ -21,7 +22,7 @@ Status = py_trees.common.Status
 
 def _runner(tmp_path, *overrides, registry=None, record=False):
     registry = registry or load_registry(autoload=False)
-    loaded = load_mission("plants-on-soft-soil", list(overrides), registry)
+    loaded = load_mission("plants-on-soft-soil", [TRUE_LABELS, *overrides], registry)
     runner = MissionRunner(loaded, registry, out_dir=tmp_path, record=record)
     runner.setup()
     return runner

@@ -7,7 +7,7 @@ the arm retracts, the base is commanded to stand, and the blackboard holds only 
 
 from __future__ import annotations
 
-from collections import Counter
+from collections import defaultdict
 
 import numpy as np
 import py_trees
@@ -21,6 +21,7 @@ from terraprobe.plugin_manager import load_registry
 from terraprobe.plugins_api import ProbeTarget
 from terraprobe.rig import ArmPhase
 from terraprobe.runner import MissionRunner
+from terraprobe.testing import TRUE_LABELS
 from terraprobe.types import Path
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
@@ -32,15 +33,15 @@ PROBE_KEYS = {"region", "region_id", "at", "force_n", "collapsibility", "valid",
 class MissionLifecycle(RuleBasedStateMachine):
     def __init__(self) -> None:
         super().__init__()
-        loaded = load_mission("plants-on-soft-soil", ["limits.sim_time=60"], REGISTRY)
+        loaded = load_mission("plants-on-soft-soil", [TRUE_LABELS, "limits.sim_time=60"], REGISTRY)
         self.runner = MissionRunner(loaded, REGISTRY)
         self.runner.setup()
-        self.terminations: Counter = Counter()
+        self.terminations: defaultdict[int, list[Status]] = defaultdict(list)  # node -> statuses it ended with
         for node in self.runner.tree.root.iterate():
             original = node.terminate
 
             def counted(new_status, _node=node, _orig=original):
-                self.terminations[id(_node)] += 1
+                self.terminations[id(_node)].append(new_status)
                 _orig(new_status)
 
             node.terminate = counted
@@ -64,11 +65,15 @@ class MissionLifecycle(RuleBasedStateMachine):
         how()
         assert self.runner.outcome is not None
         for node in self.runner.tree.root.iterate():
-            count = self.terminations[id(node)]
+            ended = self.terminations[id(node)]
             if id(node) in running:
-                assert count == 1, (node.name, count)  # ended once: preempted or finished, never both
-            else:  # py_trees also invalidates a finished behaviour (terminate(INVALID)): once at most
-                assert count <= 1, (node.name, count)
+                assert len(ended) == 1, (node.name, ended)  # ended once: preempted or finished, never both
+            else:
+                # py_trees invalidates a finished behaviour (terminate(INVALID)) once at most, when
+                # its parent resets it or the tree stops; in a last tick it may also start again
+                # and finish on its own, once
+                finished = [s for s in ended if s != Status.INVALID]
+                assert ended.count(Status.INVALID) <= 1 and len(finished) <= (1 if ticks else 0), (node.name, ended)
             assert node.status == Status.INVALID or (ticks and node.status != Status.RUNNING), (node.name, node.status)
         assert self.runner.rig.arm_status().phase in (ArmPhase.RETRACTING, ArmPhase.STOWED, ArmPhase.FAULT)
         assert self.runner.rig._cmd == (0.0, 0.0)  # the base is told to stand
