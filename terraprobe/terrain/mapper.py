@@ -313,8 +313,8 @@ class TerrainMapper:
         """Give probed region ``r``'s result to ``cells`` (bool over ``box``) without one (all
         of them if ``overwrite``): the region's fused result where a press spoke for the whole
         region (or ``probe_coverage`` is None); else, per cell, the worst (highest) C of the
-        presses within reach of it (:meth:`_reach`; an unconfirmed intermediate reading counts
-        as lethal, 1 - ``lethal_below``); where none is, the worst press that made its
+        presses within reach of it (:meth:`_reach`; an unconfirmed reading in doubt,
+        :meth:`_doubtful`, counts as lethal, 1 - ``lethal_below``); where none is, the worst press that made its
         ground lethal (1 - C at or below ``lethal_below``: believing it costs a detour, never a
         fall), as the paper gives a press the whole region; and nothing where there is neither
         (a region is judged walkable only where a press says so)."""
@@ -496,8 +496,9 @@ class TerrainMapper:
         The press speaks for the region's cells within ``config.probe_coverage`` (m) of its
         point ``at`` (m, map frame), now and as the region grows, and, when it makes its ground
         lethal, also for the sure cells joined to it that no other press speaks for
-        (:meth:`_lethal_spread`); an intermediate reading, until a second press agrees with it,
-        only for ``intermediate_coverage`` and as lethal (:meth:`_reach`, :meth:`_seed`); with ``at`` None, or
+        (:meth:`_lethal_spread`); a reading in doubt (intermediate, or firm from the region's rim:
+        :meth:`_doubtful`), until a second press agrees with it, only for ``intermediate_coverage``
+        and as lethal (:meth:`_reach`, :meth:`_seed`); with ``at`` None, or
         ``probe_coverage`` None, for every cell of the region (the paper's rule). Cells take the
         low constant variance. A press that agrees with what a cell holds (within
         :data:`PROBES_AGREE`) is the same ground measured again and is fused with it (Eq. 1);

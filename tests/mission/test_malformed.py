@@ -367,7 +367,8 @@ def test_builtin_plugin_parameters_through_the_cli(tmp_path, capsys, monkeypatch
     assert "noise_std: 1.5" in text
     line = next(i for i, l in enumerate(text.splitlines(), 1) if "noise_std: 1.5" in l)
     path = tmp_path / "bad-sensor.yaml"
-    path.write_text(text.replace("noise_std: 1.5", "nosie_std: 1.5").replace("{use: oracle}", "{use: hvs}"))
+    assert "{use: learned}" in text
+    path.write_text(text.replace("noise_std: 1.5", "nosie_std: 1.5").replace("{use: learned}", "{use: hvs}"))
     assert cli.main(["validate", str(path), "--set", "plugins.path_planner.with.no_such_param=1"]) == 2
     out = capsys.readouterr().out
     assert f"{path}:{line}: plugins.force_sensor.with.nosie_std: unknown key 'nosie_std' (did you mean 'noise_std'?)" in out
