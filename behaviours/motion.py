@@ -71,7 +71,7 @@ class PathDriver:
         limits = services.rig.speed_limits
         forward, yaw_rate = pursuit_command(state.pose, points, min(services.mission.robot.speed, limits.forward),
                                             params.lookahead, max_yaw_rate=limits.yaw_rate)
-        dt = 1.0 / services.mission.limits.rate
+        dt = services.mission.limits.period
         safety = services.safety
         if forward > 0:
             ahead = points_ahead(points, state.pose.xy, params.check_distance,
@@ -176,7 +176,7 @@ class Approach(MissionBehaviour):
                 self.feedback_message = f"in reach: {distance:.2f} m"
                 return Status.SUCCESS
             rate = turn_rate(bearing, services.rig.speed_limits.yaw_rate)
-            body = services.safety.body_problem(state.pose, 0.0, rate, 1.0 / services.mission.limits.rate)
+            body = services.safety.body_problem(state.pose, 0.0, rate, services.mission.limits.period)
             if body is not None:
                 services.rig.stop()
                 return self.fail(f"cannot turn to face the probe point: {body}")

@@ -161,13 +161,13 @@ class BackUp(MissionBehaviour):
             # the trail bears the robot; a step that strays a few centimetres off it must not
             # touch ground the map holds lethal (unseen cells at the trail's rim are not refused:
             # the feet stand well inside the footprint disk that marked the trail)
-            step = step_poses(pose, -forward, yaw_rate, 1.0 / services.mission.limits.rate)
+            step = step_poses(pose, -forward, yaw_rate, services.mission.limits.period)
             if services.safety.lethal_under(scattered(step)).any():
                 services.rig.stop()
                 return self.fail(f"backing up stopped: lethal ground behind ({remaining:.2f} m left)")
         # the rear swings as the robot turns: a turn that would sweep the body into relief is
         # left out (straight back along the heading it has), and a step that would is refused
-        backward, yaw_rate, body = services.safety.guard(pose, -forward, yaw_rate, 1.0 / services.mission.limits.rate)
+        backward, yaw_rate, body = services.safety.guard(pose, -forward, yaw_rate, services.mission.limits.period)
         if body is not None and backward == 0.0:
             services.rig.stop()
             return self.fail(f"backing up stopped: {body} ({remaining:.2f} m left)")
@@ -184,7 +184,7 @@ class BackUp(MissionBehaviour):
             bearing = wrap_angle(math.atan2(look[1] - pose.y, look[0] - pose.x) - pose.yaw)
             if abs(bearing) > self.params.facing:
                 rate = turn_rate(bearing, services.rig.speed_limits.yaw_rate)
-                body = services.safety.body_problem(pose, 0.0, rate, 1.0 / services.mission.limits.rate)
+                body = services.safety.body_problem(pose, 0.0, rate, services.mission.limits.period)
                 if body is None:
                     services.rig.set_velocity(0.0, rate)
                     self.feedback_message = f"backed up; turning to the unseen ground ({bearing:.2f} rad)"

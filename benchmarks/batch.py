@@ -111,7 +111,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         loaded = load_mission(spec.mission_path, [*policy, *BATCH_OVERRIDES, f"seed={spec.seed}"], registry)
         runner = MissionRunner(loaded, registry, out_dir=spec.out_dir)
         runner.setup()
-        period = 1.0 / loaded.mission.limits.rate
+        period = loaded.mission.limits.period
         probing = 0.0
         while runner.outcome is None:
             runner.tick()

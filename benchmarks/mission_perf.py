@@ -72,7 +72,7 @@ def tick_overheads_ms(ticks: int = 60, repeats: int = 2) -> tuple[float, float]:
             finally:
                 for node, update in zip(perceive, own):
                     node.update = update  # back to perceive's own update
-            runner.rig.step(1.0 / runner.mission.limits.rate)
+            runner.rig.step(runner.mission.limits.period)
     finally:
         runner.close()
     return float(np.median(steady) * 1000.0), float(np.median(live) * 1000.0)

@@ -256,7 +256,7 @@ class MissionRunner:
             raise RuntimeError(f"the mission has ended ({self.outcome})")
         assert self.tree is not None and self.services is not None, "call setup() first"
         mission = self.mission
-        period = 1.0 / mission.limits.rate
+        period = mission.limits.period
         if self.recorder is not None:
             self.recorder.set_time(self.rig.time, self.ticks)
         try:
@@ -352,7 +352,7 @@ class MissionRunner:
         x, y = float(state.pose.x), float(state.pose.y)
         px, py = self.trajectory[-1]
         jump = math.hypot(x - px, y - py)
-        limit = ODOMETRY_JUMP_FACTOR * self.mission.robot.speed / self.mission.limits.rate + ODOMETRY_JUMP_SLACK_M
+        limit = ODOMETRY_JUMP_FACTOR * self.mission.robot.speed * self.mission.limits.period + ODOMETRY_JUMP_SLACK_M
         jumped = jump > limit
         if jumped:  # no footprint test, no ground stood on; the distance walked is the predicted move
             # where the robot would be had odometry not jumped: on at its last tick's velocity

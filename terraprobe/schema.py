@@ -136,6 +136,11 @@ class Limits(Strict):
     rate: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = 5.0  # Hz, tree ticks (paper)
     max_frame_age: Annotated[float, Field(gt=0, le=60, allow_inf_nan=False)] = 1.0  # s: older perception stops the base
 
+    @property
+    def period(self) -> float:
+        """One tick, s (``1 / rate``): the time every motion command spans and the rig steps."""
+        return 1.0 / self.rate
+
 
 #: The values of :class:`terraprobe.report.Outcome` (a test keeps the two equal).
 Outcome = Literal["reached", "fell", "no_path", "stuck", "timeout", "aborted", "error"]

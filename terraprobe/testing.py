@@ -781,7 +781,7 @@ def ticks(node: py_trees.behaviour.Behaviour | py_trees.trees.BehaviourTree, ste
         for each in root.iterate():
             mission = getattr(getattr(each, "context", None), "mission", None)
             if mission is not None:
-                dt = 1.0 / mission.limits.rate
+                dt = mission.limits.period
                 break
     rows: list[TickRow] = []
     for k, action in enumerate(actions, start=1):

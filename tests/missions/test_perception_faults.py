@@ -51,7 +51,7 @@ def test_each_fault_stops_the_base_within_one_tick_of_the_bound(run):
     stops = report["perception_stops"]
     assert [s["t"] for s in stops] == [pytest.approx(10.8, abs=0.21), pytest.approx(30.8, abs=0.21)]
     assert "has no valid depth" in stops[1]["cause"]
-    bound, tick = mission.limits.max_frame_age, 1.0 / mission.limits.rate
+    bound, tick = mission.limits.max_frame_age, mission.limits.period
     for stop, (start, end) in zip(stops, [(10.0, 13.0), (30.0, 33.0)]):
         age = float(re.search(r"is (\d+\.\d) s old", stop["cause"]).group(1))
         assert bound < age <= bound + tick + 1e-6  # stopped at the first tick past the bound
