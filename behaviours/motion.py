@@ -141,6 +141,11 @@ class ApproachParams(BaseModel):
 
 
 AT_STAND = 0.02  # m: this close to the end of its path the robot has arrived (probe planners keep 0.03 m margins)
+#: m kept clear beyond the footprint where the robot stops in reach and turns to face a probe
+#: point short of its stand: a trot turning on the spot shifts the base by a few centimetres, and
+#: a robot stopped with its disk's edge on the region's rim puts its front feet on the patch
+#: (the ``nearest`` planner's stands keep the same 0.05 m, ``stand_clearance``).
+TURN_CLEARANCE = 0.05
 
 
 class Approach(MissionBehaviour):
@@ -168,15 +173,22 @@ class Approach(MissionBehaviour):
         distance = float(np.linalg.norm(point - xy))
         rmin, rmax = services.mission.probing.reach
         # inside the band itself: the arm accepts 2 cm beyond it, which is for the sway and
-        # drift while the robot stops, pauses and leans (stopping on the slack's edge leaves none)
-        if rmin <= distance <= rmax:
+        # drift while the robot stops, pauses and leans (stopping on the slack's edge leaves none);
+        # short of the stand only with room to turn, else on to the stand the planner chose
+        safety = services.safety
+        in_band, cramped = rmin <= distance <= rmax, None
+        if in_band:
+            stand = np.asarray(self._path[-1] if self._path is not None else target.stand, dtype=float)
+            if float(np.linalg.norm(stand - xy)) >= AT_STAND:
+                cramped = safety.footprint_problem(xy, safety.footprint_radius + TURN_CLEARANCE)
+        if in_band and cramped is None:
             bearing = wrap_angle(math.atan2(point[1] - xy[1], point[0] - xy[0]) - state.pose.yaw)
             if abs(bearing) <= self.params.facing:
                 services.rig.stop()
                 self.feedback_message = f"in reach: {distance:.2f} m"
                 return Status.SUCCESS
             rate = turn_rate(bearing, services.rig.speed_limits.yaw_rate)
-            body = services.safety.body_problem(state.pose, 0.0, rate, services.mission.limits.period)
+            body = safety.body_problem(state.pose, 0.0, rate, services.mission.limits.period)
             if body is not None:
                 services.rig.stop()
                 return self.fail(f"cannot turn to face the probe point: {body}")
@@ -193,6 +205,9 @@ class Approach(MissionBehaviour):
             self._path = plan.points
         end = np.asarray(self._path[-1], dtype=float)
         if float(np.linalg.norm(end - xy)) < AT_STAND:
+            if in_band:  # sent here to turn, and the ground round it changed since
+                return self.fail(f"in reach at ({end[0]:.2f}, {end[1]:.2f}) but no room to turn: {cramped} "
+                                 f"within {TURN_CLEARANCE} m of the footprint")
             # where it was sent, yet out of reach: turning on the spot would not bring it closer
             return self.fail(f"at the stand ({end[0]:.2f}, {end[1]:.2f}) but {distance:.2f} m from the probe point "
                              f"(reach {rmin}-{rmax} m)")

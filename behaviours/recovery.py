@@ -157,6 +157,16 @@ class BackUp(MissionBehaviour):
         limits = services.rig.speed_limits
         forward, yaw_rate = pursuit_command(rear, self._path, min(self.params.speed, limits.forward),
                                             self.params.lookahead, max_yaw_rate=limits.yaw_rate)
+        touching = services.safety.lethal_cells(pose.xy) if self._backing_out else ()
+        if len(touching):
+            # the footprint's rim on lethal ground: a turn swings the feet round inside it, onto
+            # that ground (batch 31415, s002: the front feet onto a pit). Straight back first,
+            # while that step touches no lethal cell the footprint does not touch now
+            forward, yaw_rate = min(self.params.speed, limits.forward), 0.0
+            end = step_poses(pose, -forward, 0.0, services.mission.limits.period)[-1]
+            if not np.isin(services.safety.lethal_cells(end), touching).all():
+                services.rig.stop()
+                return self.fail(f"backing out stopped: lethal ground behind as well ({remaining:.2f} m left)")
         if forward > 0 and not self._backing_out:
             # the trail bears the robot; a step that strays a few centimetres off it must not
             # touch ground the map holds lethal (unseen cells at the trail's rim are not refused:

@@ -35,14 +35,17 @@ def _untimed(fn: Callable[..., Any], *args: Any) -> Any:
 class MapView:
     """The mapper's maps with the mission's overlays, and the costmap planning reads.
 
-    ``footprint_radius`` (m) inflates lethal cells; ``coverage`` (m, ``probing.coverage``)
-    is how far a press speaks (None: its whole region); ``timed`` runs map work and counts its
-    wall time (:meth:`terraprobe.calls.PluginCaller.timed`)."""
+    ``footprint_radius`` (m) inflates lethal cells; ``turn_room`` (m, the body's swept radius)
+    is how far from lethal ground planning pays to keep, where it can, so that the robot can turn
+    on the spot; ``coverage`` (m, ``probing.coverage``) is how far a press speaks (None: its
+    whole region); ``timed`` runs map work and counts its wall time
+    (:meth:`terraprobe.calls.PluginCaller.timed`)."""
 
     def __init__(self, mapper: TerrainMapper, footprint_radius: float, coverage: float | None = None,
-                 timed: Callable[..., Any] = _untimed) -> None:
+                 timed: Callable[..., Any] = _untimed, turn_room: float = 0.0) -> None:
         self.mapper = mapper
         self.footprint_radius = float(footprint_radius)
+        self.turn_room = float(turn_room)
         self.coverage = coverage
         self.timed = timed
         geo = mapper.map.geometry
@@ -158,7 +161,7 @@ class MapView:
         """The mapper's costmap inflated by the footprint plus the planning margin, with cells
         the camera failed to see from close by and avoided regions made lethal."""
         inflation = self.footprint_radius + PLANNING_MARGIN
-        cm = self.mapper.costmap(inflation)
+        cm = self.mapper.costmap(inflation, self.turn_room)
         blind = self.blind & ~self.mapper.observed
         if blind.any():
             # inflated like every lethal cell (footprint plus planning margin): a plan that grazes

@@ -44,6 +44,7 @@ def mapper_config(mission: Mission) -> MapperConfig:
         intermediate_coverage=mission.probing.intermediate_coverage,
         probe_inset=mission.probing.inset,
         confirm_depth=mission.probing.confirm_depth,
+        vegetation=tuple(t.vegetation),
     )
 
 

@@ -28,8 +28,9 @@ from terraprobe.types import Pose2D
 #: first four: under the feet's disk; ``RELIEF``: under the body's box).
 UNSEEN, LETHAL, AVOIDED, UNPROBED, RELIEF = 1, 2, 4, 8, 16
 
-#: Cells about a region whose geometric lethality is the region's cover, not relief: blade
-#: tops with too little class evidence to join the region read as steep there (0.2 m).
+#: Cells about vegetation (``terrain.vegetation`` evidence) whose geometric lethality is the
+#: cover's, not relief: blade tops with too little class evidence to be left out of the plane
+#: fits read as steep there (0.2 m).
 FRINGE_CELLS = 4
 
 #: rad: a turn is tested for the body's sweep at least this often along its arc (0.05 m at a
@@ -119,13 +120,19 @@ class SafetyMonitor:
 
     def mark_stood_on(self, radius: float | None = None) -> None:
         """Cells under the feet (within ``radius`` m, default the footprint) are known ground:
-        the legs carry the robot there."""
+        the legs carry the robot there. Not those the map holds lethal as the footprint comes
+        over them: the feet stand inside the disk, not on all of it, and a disk whose rim came
+        onto lethal ground (the map turned it so as the robot arrived) would otherwise clear it
+        (batch 31415, s002: the cells of a pit's corner, and the robot backed out over them)."""
         maps = self.maps
         maps.follow()
         if self.odometry_suspect or self.rig.arm_status().phase != ArmPhase.STOWED:
             return  # a pose not to be trusted, or the trunk leaning over planted feet to probe
         state = self.rig.state()
         cells = footprint_cells(maps.geometry, state.pose.xy, radius or self.footprint_radius)
+        with np.errstate(invalid="ignore"):
+            lethal = maps.mapper.map["traversability"][cells[:, 0], cells[:, 1]] <= self.lethal_below
+        cells = cells[~lethal]
         if not maps.stood_on[cells[:, 0], cells[:, 1]].all():
             maps.stood_on[cells[:, 0], cells[:, 1]] = True
             maps.touch()
@@ -137,8 +144,8 @@ class SafetyMonitor:
         could drop into), ``LETHAL`` (traversability at or below ``lethal_below``), ``AVOIDED`` (a
         region the tree gave up on), ``UNPROBED`` (a questionable region of unknown
         collapsibility, not avoided), ``RELIEF`` (what the body must not touch: a lethal cell that
-        is lethal by its geometry, not by a region's class or a press, and lies more than
-        ``FRINGE_CELLS`` from any region). Cells stood on hold no
+        is lethal by its geometry, not by a press, and lies more than ``FRINGE_CELLS`` from
+        any vegetation: a block standing in water is relief). Cells stood on hold no
         flag: the legs carried the robot there, so the ground bears it whatever the map reads
         now. Derived from the map once per map update, so every footprint test afterwards is one
         gather (counted as map work)."""
@@ -163,13 +170,19 @@ class SafetyMonitor:
         flags = (~seen & ~isolated).astype(np.uint8) * UNSEEN
         lethal = grid["traversability"] <= self.lethal_below
         flags[lethal] |= LETHAL
-        # relief: lethal by its geometry, with no region's class or press behind it, and not at a
-        # region's fringe, where blade tops read as steep (vegetation is not geometry). Ground
-        # found blind is not relief either: it is unseen, kept from the feet, not a wall.
-        region = grid["region"] > 0
-        relief = lethal & ~region & ~np.isfinite(grid["collapsibility"])
-        if relief.any() and region.any():
-            relief &= ~ndimage.binary_dilation(region, iterations=FRINGE_CELLS)
+        # relief: lethal by its geometry, with no press behind it, and not among vegetation or at
+        # its fringe, where blade tops read as steep (vegetation is not geometry); a block in
+        # water is relief. Ground found blind is not relief either: it is unseen, kept from the
+        # feet, not a wall.
+        relief = lethal & ~np.isfinite(grid["collapsibility"])
+        critical_step = mapper.config.geometry.critical_step
+        if critical_step is not None:  # a step is a wall whatever a press on it read
+            with np.errstate(invalid="ignore"):
+                relief |= grid["step"] > critical_step
+        if relief.any():
+            vegetation = mapper.vegetation()
+            if vegetation.any():
+                relief &= ~ndimage.binary_dilation(vegetation, iterations=FRINGE_CELLS)
         flags[relief] |= RELIEF
         if mapper.regions.ids():
             flags[(grid["region"] > 0) & ~mapper.probed_cells()] |= UNPROBED
@@ -183,20 +196,24 @@ class SafetyMonitor:
         rim = int(np.abs(disk_offsets(reach, grid.geometry.resolution)).max()) + 2
         return np.pad(flags, rim), rim
 
-    def path_problem(self, points: np.ndarray) -> tuple[int, Hazard] | None:
+    def path_problem(self, points: np.ndarray, radius: float | None = None) -> tuple[int, Hazard] | None:
         """The first of (N, 2) footprint centres ``points`` (m) that would be unsafe, as
         (index, why), or None when all are safe.
 
         Never an unobserved cell, a lethal cell, an avoided region, or (unless the policy trusts
         vision) a cell of a questionable region no press spoke for (DESIGN section 3). Cells
         beyond the map's edge are not tested; a footprint wholly outside is ``outside the map``.
+        ``radius`` (m): the disk tested, the footprint's by default; at most the body's sweep.
         """
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         if len(pts) == 0:
             return None
         padded, rim = self._padded_safety()  # first: it follows a moved map
         geo = self.maps.geometry
-        offsets = disk_offsets(self.footprint_radius, geo.resolution)
+        radius = self.footprint_radius if radius is None else float(radius)
+        if radius > max(self.footprint_radius, self.rig.footprint.swept_radius):
+            raise ValueError(f"a footprint disk of {radius} m is wider than the safety layer's rim")
+        offsets = disk_offsets(radius, geo.resolution)
         forbidden = np.full(len(offsets), UNSEEN | LETHAL | AVOIDED | (0 if self.policy.allow_questionable else UNPROBED),
                             dtype=np.uint8)
         centre = np.floor((pts - geo.origin) / geo.resolution).astype(np.intp)
@@ -302,11 +319,18 @@ class SafetyMonitor:
             return forward, 0.0, problem
         return 0.0, 0.0, problem
 
-    def footprint_problem(self, xy: np.ndarray) -> Hazard | None:
-        """Why the footprint at ``xy`` (m) would be unsafe, or None when it is safe
-        (see :meth:`path_problem`)."""
-        found = self.path_problem(np.asarray(xy, dtype=np.float64).reshape(1, 2))
+    def footprint_problem(self, xy: np.ndarray, radius: float | None = None) -> Hazard | None:
+        """Why the footprint (or the disk of ``radius`` m) at ``xy`` (m) would be unsafe, or None
+        when it is safe (see :meth:`path_problem`)."""
+        found = self.path_problem(np.asarray(xy, dtype=np.float64).reshape(1, 2), radius)
         return None if found is None else found[1]
+
+    def lethal_cells(self, xy: np.ndarray) -> np.ndarray:
+        """Flat indices (sorted) of the lethal or avoided cells the footprint at ``xy`` (m) holds."""
+        flags = self.safety_layer()
+        cells = footprint_cells(self.maps.geometry, np.asarray(xy, dtype=np.float64).reshape(2), self.footprint_radius)
+        cells = cells[(flags[cells[:, 0], cells[:, 1]] & (LETHAL | AVOIDED)) > 0]
+        return np.unique(np.ravel_multi_index((cells[:, 0], cells[:, 1]), flags.shape))
 
     def lethal_under(self, points: np.ndarray) -> np.ndarray:
         """Per (N, 2) footprint centre ``points`` (m): whether the footprint there holds a

@@ -93,6 +93,10 @@ class Terrain(Strict):
     semantic_traversability: dict[str, Unit] = Field(default_factory=lambda: {"plants": 0.8, "water": 0.3})
     geometry: Geometry = Field(default_factory=Geometry)
     lethal_below: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.2
+    #: classes whose heights are their cover's (blade tops, leaves), not the ground's: they enter
+    #: no plane fit or step, and ground lethal by its geometry beside them is not relief to the
+    #: body. Water is not: its surface is flat, and a block standing in it is a wall
+    vegetation: list[str] = Field(default_factory=lambda: ["plants"])
 
 
 class Probing(Strict):

@@ -58,7 +58,8 @@ class MissionServices:
         if self.footprint_radius is None:
             self.footprint_radius = float(self.rig.footprint.radius)
         self.log = MissionLog(self.now, self.recorder)
-        self.maps = MapView(self.mapper, self.footprint_radius, self.mission.probing.coverage, self.calls.timed)
+        self.maps = MapView(self.mapper, self.footprint_radius, self.mission.probing.coverage, self.calls.timed,
+                            turn_room=self.rig.footprint.swept_radius)
         self.safety = SafetyMonitor(self.maps, self.rig, self.log, self.mission.terrain.lethal_below)
 
     def now(self) -> float:

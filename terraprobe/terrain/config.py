@@ -85,7 +85,9 @@ class MapperConfig:
     coverage at once, with what it read) and ``probe_inset`` (m: probe points lie at least this
     deep inside their region, :data:`PROBE_INSET_M`) and ``confirm_depth`` (m: how deep one of two
     agreeing presses must be for them to confirm an intermediate reading, and how deep the
-    follow-up press is chosen, :data:`CONFIRM_DEPTH_M`; None: any agreeing press confirms)."""
+    follow-up press is chosen, :data:`CONFIRM_DEPTH_M`; None: any agreeing press confirms) and
+    ``vegetation`` (classes whose heights are their cover's, not the ground's: left out of the
+    plane fits and steps)."""
 
     semantic_traversability: Mapping[str, float] = field(
         default_factory=lambda: MappingProxyType({"plants": 0.8, "water": 0.3}))
@@ -98,3 +100,4 @@ class MapperConfig:
     intermediate_coverage: float | None = INTERMEDIATE_COVERAGE_M
     probe_inset: float = PROBE_INSET_M
     confirm_depth: float | None = CONFIRM_DEPTH_M
+    vegetation: tuple[str, ...] = ("plants",)

@@ -101,7 +101,7 @@ class TerrainMapper:
         self.regions = Regions(geometry, self.map["region"], tuple(self.config.questionable))
         self.window = window_cells(self.config.geometry.window, geometry.resolution)
         self._cost: Costmap | None = None
-        self._cost_radius: float | None = None
+        self._cost_radius: tuple[float, float] | None = None  # (footprint radius, room), m
         self._cost_fresh = False
         self._pending = EMPTY  # cells whose traversability changed since the last costmap
 
@@ -197,10 +197,7 @@ class TerrainMapper:
         upd = box.grow(h, geo.shape)
         data = upd.grow(h, geo.shape)
         elevation, variance = self.map["elevation"][data.slices], self.map["elevation_variance"][data.slices]
-        evidence = np.zeros(data.shape, dtype=bool)
-        with np.errstate(invalid="ignore"):
-            for cls in self._semantic:
-                evidence |= self.map[layer_name(cls)][data.slices] >= SEE_THROUGH_EVIDENCE
+        evidence = self.vegetation(data)
         fit = ground_plane_fit(elevation, geo.resolution, self.window, variance, evidence)
         inner = upd.within(data)
         for name, arr in zip(("slope", "roughness", "slope_variance", "roughness_variance"), fit):
@@ -247,6 +244,18 @@ class TerrainMapper:
                 if r.collapsibility is not None:  # cells that were away inherit the current result
                     self._seed(r, box, region[box.slices] == rid, overwrite=True)
                     self._update_traversability(box)
+
+    def vegetation(self, box: Box | None = None) -> np.ndarray:
+        """Bool per cell of ``box`` (the whole map when None): evidence of a ``vegetation`` class
+        of at least :data:`SEE_THROUGH_EVIDENCE`, where heights are the cover's (blade tops),
+        not the ground's."""
+        sl = box.slices if box is not None else (slice(None), slice(None))
+        out = np.zeros(self.map["observed"][sl].shape, dtype=bool)
+        with np.errstate(invalid="ignore"):
+            for cls in self.config.vegetation:
+                if cls in self._semantic:
+                    out |= self.map[layer_name(cls)][sl] >= SEE_THROUGH_EVIDENCE
+        return out
 
     def _integrate_semantics(self, seg: Segmentation, pixel: np.ndarray, cell: np.ndarray,
                              count: np.ndarray, box: Box) -> Box:
@@ -403,10 +412,16 @@ class TerrainMapper:
 
     def _confirms(self, depth: float, depths: list[float]) -> bool:
         """Whether a pair of agreeing presses whose deeper one lies ``depth`` m inside the region
-        confirms an intermediate reading: ``confirm_depth`` or deeper, or as deep as the region
-        goes (``depths[-1]`` holds its deepest cell's depth, :meth:`_press_depths`)."""
+        confirms an intermediate reading: ``confirm_depth`` deep less one cell, or as deep as
+        the region goes (``depths[-1]`` holds its deepest cell's depth, :meth:`_press_depths`).
+        The follow-up press is aimed ``confirm_depth`` deep (:meth:`probe_candidates`); the cell
+        of slack is for the region's rim, which moves by a cell as the region is seen again
+        (on soft-but-walkable with learned at seed 1 a press aimed 0.25 m deep lay 0.212 m deep
+        a second later, and the confirmation it made was undone)."""
         need = self.config.confirm_depth
-        return need is None or depth >= min(float(need), depths[-1]) - 1e-9
+        if need is None:
+            return True
+        return depth >= min(float(need) - self.geometry.resolution, depths[-1]) - 1e-9
 
     def region_depth(self, region_id: int) -> tuple[Box, np.ndarray]:
         """The region's box and, per cell of it, how deep the cell lies inside the region (m:
@@ -484,6 +499,12 @@ class TerrainMapper:
                          + (g.w_slope / g.critical_slope) ** 2 * self.map["slope_variance"][sl])
         t, v = hierarchical_traversability(self.map["collapsibility"][sl], score, geometric,
                                            self.map["collapsibility_variance"][sl], score_var, geometric_var)
+        if g.critical_step is not None:
+            # beyond Algorithm 1, whose class and probe branches never look at geometry: a step
+            # in the ground's own heights (vegetation cells have none) is a wall whatever the
+            # cell's class or press read, a block standing in water, a rock in a puddle
+            with np.errstate(invalid="ignore"):
+                t = np.where(self.map["step"][sl] > g.critical_step, np.float32(0.0), t)
         self.map["traversability"][sl] = t
         self.map["traversability_variance"][sl] = v
         self._pending = self._pending.union(box)
@@ -565,8 +586,10 @@ class TerrainMapper:
         return ij[deep] if deep.any() else ij
 
     # --- outputs -----------------------------------------------------------------------------
-    def costmap(self, footprint_radius_m: float) -> Costmap:
-        """The costmap for a robot of footprint radius ``footprint_radius_m`` (m).
+    def costmap(self, footprint_radius_m: float, room_m: float = 0.0) -> Costmap:
+        """The costmap for a robot of footprint radius ``footprint_radius_m`` (m), paying
+        :data:`~terraprobe.terrain.traversability.ROOM_COST` more within ``room_m`` (m) of lethal
+        ground beyond it (the room to turn on the spot).
 
         Cached: repeated calls between two ``integrate`` calls cost nothing. The arrays are the
         mapper's own and are updated in place (only where something changed) by later calls; use
@@ -578,21 +601,23 @@ class TerrainMapper:
         if not (math.isfinite(radius) and radius >= 0):
             raise ValueError(f"footprint_radius_m must be a finite distance >= 0 m, got {footprint_radius_m!r}")
         geo = self.geometry
-        if self._cost is None or self._cost_radius != radius:
+        room = float(room_m)
+        if self._cost is None or self._cost_radius != (radius, room):
             shape = geo.shape
             self._cost = Costmap(geo, np.empty(shape, np.float32), np.empty(shape, bool),
                                  np.empty(shape, bool), np.empty(shape, bool), radius)
-            self._cost_radius = radius
+            self._cost_radius = (radius, room)
             self._pending = Box.full(shape)
         elif self._cost_fresh:
             return self._cost
         rc = radius / geo.resolution
-        margin = int(math.ceil(rc))
+        margin = int(math.ceil(max(rc, room / geo.resolution)))
         out = self._pending.grow(margin, geo.shape)
         if not out.empty:
             data = out.grow(margin, geo.shape)
             layers = costmap_layers(self.map["traversability"][data.slices], self.map["region"][data.slices],
-                                    np.isfinite(self.map["collapsibility"][data.slices]), rc, self.config.lethal_below)
+                                    np.isfinite(self.map["collapsibility"][data.slices]), rc, self.config.lethal_below,
+                                    room / geo.resolution)
             inner = out.within(data)
             for dst, src in zip((self._cost.cost, self._cost.lethal, self._cost.unknown, self._cost.questionable),
                                 layers):

@@ -80,11 +80,12 @@ def test_the_guard_drops_a_turn_it_cannot_take_and_keeps_the_step():
     assert s.safety.guard(BASE, 0.0, -0.8, 2.0)[:2] == (0.0, 0.0)
 
 
-def test_ground_lethal_by_a_region_or_stood_on_is_not_relief():
-    """A region's collapsible cells are lethal to the feet, not to a body above them; ground
+def test_ground_lethal_by_a_press_or_stood_on_is_not_relief():
+    """Cells a press found collapsible are lethal to the feet, not to a body above them; ground
     the legs stood on bears no block."""
     s = _services()
     s.mapper.map["region"][20, 30] = 1
+    s.mapper.map["collapsibility"][20, 30] = 1.0
     s.maps.invalidate()
     assert not s.safety.safety_layer()[20, 30] & RELIEF
     assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is None
@@ -117,18 +118,38 @@ def test_relief_the_box_already_covers_is_excepted():
     assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is not None
 
 
-def test_lethal_ground_at_a_regions_fringe_is_not_relief():
-    """Blade tops beside a plant region read as steep: within FRINGE_CELLS (4, 0.2 m) of a region
-    cell such lethal ground is the cover's, not relief; farther out it is relief again."""
+def test_lethal_ground_at_vegetations_fringe_is_not_relief():
+    """Blade tops beside plants read as steep: within FRINGE_CELLS (4, 0.2 m) of a cell with
+    plant evidence (SEE_THROUGH_EVIDENCE, 0.05, or more) such lethal ground is the cover's, not
+    relief; farther out it is relief again."""
     from terraprobe.safety import FRINGE_CELLS
 
     assert FRINGE_CELLS == 4
     s = _services()
-    s.mapper.map["region"][20, 34] = 1  # 4 cells beyond the lethal cell (20, 30)
+    s.mapper.map["semantic/plants"][20, 34] = 0.05  # 4 cells beyond the lethal cell (20, 30)
     s.maps.invalidate()
     assert not s.safety.safety_layer()[20, 30] & RELIEF
     assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is None
     s = _services()
-    s.mapper.map["region"][20, 35] = 1  # 5 cells beyond it
+    s.mapper.map["semantic/plants"][20, 34] = 0.04  # too little evidence to be vegetation
     s.maps.invalidate()
     assert s.safety.safety_layer()[20, 30] & RELIEF
+    s = _services()
+    s.mapper.map["semantic/plants"][20, 35] = 1.0  # 5 cells beyond it
+    s.maps.invalidate()
+    assert s.safety.safety_layer()[20, 30] & RELIEF
+
+
+def test_a_block_standing_in_water_is_relief():
+    """Water is not vegetation (``terrain.vegetation`` is ``[plants]``): its surface is flat, so
+    ground lethal by its geometry among water cells, in a water region, is a wall to the body."""
+    s = _services()
+    s.mapper.map["semantic/water"][15:26, 25:36] = 0.9
+    s.mapper.map["region"][15:26, 25:36] = 1
+    s.maps.invalidate()
+    assert s.safety.safety_layer()[20, 30] & RELIEF
+    assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is not None
+    plants = _services()
+    plants.mapper.map["semantic/plants"][15:26, 25:36] = 0.9
+    plants.maps.invalidate()
+    assert not plants.safety.safety_layer()[20, 30] & RELIEF

@@ -233,3 +233,40 @@ def test_a_step_off_the_trail_onto_lethal_ground_stops_the_back_up():
     assert pts.shape == (10, 2)
     np.testing.assert_allclose(pts[0], [0.985, 0.0])
     np.testing.assert_allclose(pts[5], [0.97, 0.0])
+
+
+def _lethal(services, *cells) -> None:
+    for xy in cells:  # the map cell holding each point (m), BOUNDS' origin (-2, -2), 0.05 m cells
+        i, j = services.mapper.geometry.world_to_cell(np.array([xy]))[0]
+        services.mapper.map["traversability"][i, j] = 0.0
+    services.maps.invalidate()
+
+
+def test_backing_out_of_lethal_contact_goes_straight_back_before_it_turns():
+    """Came from +y to (1, 0), facing +x, the footprint's rim (0.3 m) on a lethal cell 0.25 m
+    ahead. Its rear must turn a quarter to the trail (as in the test above: -0.8 rad/s on the
+    spot), but a turn swings the feet round inside the footprint onto that ground: it backs
+    straight at 0.15 m/s instead. Once clear of it, it turns as before."""
+    rig = _rig((1.0, 0.0), yaw=0.0)
+    services = _services(rig, [(1.0, 1.0 - 0.1 * k) for k in range(11)])
+    _lethal(services, (1.25, 0.0))
+    node = _back_up(services)
+    assert _tick(node, services, 0.0) == Status.RUNNING
+    assert rig.command == pytest.approx((-0.15, 0.0))
+    rig.place(0.9, 0.0)  # 0.35 m from the cell: clear
+    assert _tick(node, services, 0.2) == Status.RUNNING
+    forward, yaw_rate = rig.command
+    assert yaw_rate < 0.0
+
+
+def test_backing_out_stops_when_straight_back_meets_lethal_ground_too():
+    """The same, with a second lethal cell behind: cell (54, 41), 6 cells back and 1 aside of
+    the robot's (60, 40), 0.304 m, outside the footprint. Straight back for 0.2 s (3 cm) puts the
+    robot in cell 59, 0.255 m from it: a lethal cell it did not touch. The back-up stops."""
+    rig = _rig((1.0, 0.0), yaw=0.0)
+    services = _services(rig, [(1.0, 1.0 - 0.1 * k) for k in range(11)])
+    _lethal(services, (1.25, 0.0), (0.725, 0.075))
+    node = _back_up(services)
+    assert _tick(node, services, 0.0) == Status.FAILURE
+    assert node.feedback_message.startswith("backing out stopped: lethal ground behind as well")
+    assert rig.command == (0.0, 0.0)

@@ -273,3 +273,19 @@ def test_a_region_given_up_on_tick_after_tick_is_logged_once_per_five_seconds(se
     logged = [t for t, e in services.log.events if e == f"region {rid} could not be probed: avoided"]
     assert LOG_EVERY_S == 5.0 and logged == pytest.approx([0.0, 5.0])
     assert give_up.feedback_message.startswith(f"region {rid} could not be probed: avoided near (")
+
+
+def test_ground_lethal_as_the_footprint_comes_over_it_is_not_stood_on(services):
+    """The robot stands at (1.9, 1.9), in cell (38, 38). Cell (33, 38), 5 cells (0.25 m) from
+    it, lies under the footprint: lethal when the footprint comes over it, it is not counted as
+    stood on (the feet stand inside the disk, not on all of it) and stays lethal to the next
+    step; cell (38, 33), turned lethal only after the robot stood there, stays stood on."""
+    services.mapper.map["traversability"][33, 38] = 0.1
+    services.maps.invalidate()
+    services.safety.mark_stood_on()
+    assert not services.maps.stood_on[33, 38] and services.maps.stood_on[34, 38]
+    assert services.safety.safety_layer()[33, 38] & LETHAL
+    assert services.safety.footprint_problem(np.array([1.9, 1.9])) == "lethal ground"
+    services.mapper.map["traversability"][38, 33] = 0.1
+    services.maps.invalidate()
+    assert services.maps.stood_on[38, 33] and services.safety.safety_layer()[38, 33] == 0

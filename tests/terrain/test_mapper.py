@@ -136,8 +136,8 @@ def test_incremental_results_equal_whole_map_results(helpers):
         if k == 3:
             mapper.apply_probe(mapper.regions.ids()[0], 0.95)
     cm = mapper.costmap(0.2)
-    with np.errstate(invalid="ignore"):  # class evidence: heights that enter no plane fit
-        vegetation = (mapper.map["semantic/plants"] >= SEE_THROUGH_EVIDENCE) | (mapper.map["semantic/water"] >= SEE_THROUGH_EVIDENCE)
+    with np.errstate(invalid="ignore"):  # plant evidence (terrain.vegetation): heights that enter no plane fit
+        vegetation = mapper.map["semantic/plants"] >= SEE_THROUGH_EVIDENCE
     assert vegetation.any()
     full = ground_plane_fit(mapper.map["elevation"], geo.resolution, mapper.window,
                             mapper.map["elevation_variance"], vegetation)
@@ -197,3 +197,29 @@ def test_the_mapper_config_defaults_are_the_mission_schemas():
     mission = Mission.model_validate({"terraprobe": 1, "name": "x", "goal": {"position": [0, 0]}})
     assert mapper_config(mission) == MapperConfig()
     assert dict(MapperConfig().semantic_traversability) == {"plants": 0.8, "water": 0.3}
+
+
+@pytest.mark.parametrize("cover, walled", [("water", True), ("plants", False)])
+def test_a_block_in_water_is_geometry_and_one_in_plants_is_not(helpers, cover, walled):
+    """A camera 1 m above a 1.14 m x 0.86 m field of ``cover`` (the whole 80 x 60 SMALL image)
+    with a 0.3 m box at its middle, seen three times. Water is no vegetation (``terrain.vegetation``
+    is ``[plants]``): its heights enter the plane fits and steps, so the box's rim is lethal by
+    its geometry (a 0.3 m step against ``critical_step`` 0.045 m), which the step gate makes
+    lethal whatever the class (Algorithm 1 alone gives water's 0.3). Plant heights are blade
+    tops: left out, the same rim is judged by its class (T 0.8)."""
+    from terraprobe.types import SEMANTIC_CLASSES
+
+    geo = GridGeometry.from_bounds((-1.0, -1.0, 1.0, 1.0), 0.05)
+    mapper = TerrainMapper(geo)
+    labels = np.full((60, 80), SEMANTIC_CLASSES.index(cover), np.uint8)
+    frame, seg = helpers.down_frame(labels=labels, intr=helpers.SMALL)
+    depth = frame.depth.copy()
+    depth[25:35, 35:45] -= 0.3  # the box: 10 x 10 pixels, 0.14 m square, 0.3 m closer
+    for _ in range(3):
+        mapper.integrate(helpers.make_frame(frame.camera_pose, depth, helpers.SMALL), seg)
+    lethal = mapper.map["traversability"] <= 0.2
+    assert bool(lethal.any()) is walled
+    if walled:  # about the box at the map's middle, not anywhere else
+        i, j = np.nonzero(lethal)
+        centre = geo.cell_to_world(np.stack([i, j], axis=1))
+        assert np.abs(centre).max() < 0.3
