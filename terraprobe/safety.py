@@ -175,10 +175,7 @@ class SafetyMonitor:
         # water is relief. Ground found blind is not relief either: it is unseen, kept from the
         # feet, not a wall.
         relief = lethal & ~np.isfinite(grid["collapsibility"])
-        critical_step = mapper.config.geometry.critical_step
-        if critical_step is not None:  # a step is a wall whatever a press on it read
-            with np.errstate(invalid="ignore"):
-                relief |= grid["step"] > critical_step
+        relief |= mapper.walls()  # a step is a wall whatever a press on it read
         if relief.any():
             vegetation = mapper.vegetation()
             if vegetation.any():

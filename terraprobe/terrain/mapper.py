@@ -245,6 +245,17 @@ class TerrainMapper:
                     self._seed(r, box, region[box.slices] == rid, overwrite=True)
                     self._update_traversability(box)
 
+    def walls(self, box: Box | None = None) -> np.ndarray:
+        """Bool per cell of ``box`` (the whole map when None): a step the legs cannot take
+        (``step`` above ``critical_step``; none without the gate): what the body, not only the
+        feet, must keep off. Vegetation cells have no step."""
+        sl = box.slices if box is not None else (slice(None), slice(None))
+        critical = self.config.geometry.critical_step
+        if critical is None:
+            return np.zeros(self.map["observed"][sl].shape, dtype=bool)
+        with np.errstate(invalid="ignore"):
+            return self.map["step"][sl] > critical
+
     def vegetation(self, box: Box | None = None) -> np.ndarray:
         """Bool per cell of ``box`` (the whole map when None): evidence of a ``vegetation`` class
         of at least :data:`SEE_THROUGH_EVIDENCE`, where heights are the cover's (blade tops),
@@ -588,8 +599,8 @@ class TerrainMapper:
     # --- outputs -----------------------------------------------------------------------------
     def costmap(self, footprint_radius_m: float, room_m: float = 0.0) -> Costmap:
         """The costmap for a robot of footprint radius ``footprint_radius_m`` (m), paying
-        :data:`~terraprobe.terrain.traversability.ROOM_COST` more within ``room_m`` (m) of lethal
-        ground beyond it (the room to turn on the spot).
+        :data:`~terraprobe.terrain.traversability.ROOM_COST` more within ``room_m`` (m) of a wall
+        (:meth:`walls`) beyond it (the room to turn on the spot).
 
         Cached: repeated calls between two ``integrate`` calls cost nothing. The arrays are the
         mapper's own and are updated in place (only where something changed) by later calls; use
@@ -617,7 +628,7 @@ class TerrainMapper:
             data = out.grow(margin, geo.shape)
             layers = costmap_layers(self.map["traversability"][data.slices], self.map["region"][data.slices],
                                     np.isfinite(self.map["collapsibility"][data.slices]), rc, self.config.lethal_below,
-                                    room / geo.resolution)
+                                    room / geo.resolution, self.walls(data) if room > 0 else None)
             inner = out.within(data)
             for dst, src in zip((self._cost.cost, self._cost.lethal, self._cost.unknown, self._cost.questionable),
                                 layers):

@@ -30,9 +30,11 @@ from terraprobe.terrain.grid import GridGeometry
 #: runner's safety check still keeps the footprint out (DESIGN section 3).
 UNKNOWN_COST: float = 2.0
 
-#: Added per-metre cost beyond the inflation, out to ``room_cells`` of lethal ground: the planner
-#: keeps the robot where it can turn on the spot when there is room to (Nav2's inflation cost
-#: between the inscribed and the circumscribed radius), and still passes a narrower gap.
+#: Added per-metre cost beyond the inflation, out to ``room_cells`` of a wall (a step the legs
+#: cannot take): the planner keeps the robot where its body can turn on the spot when there is
+#: room to (Nav2's inflation cost between the inscribed and the circumscribed radius), and still
+#: passes a narrower gap. Only walls: the body may swing over collapsible ground, and a band
+#: round every lethal cell moved every way round a patch (two falls in 21 generated scenes).
 ROOM_COST: float = 2.0
 
 
@@ -80,6 +82,7 @@ def costmap_layers(
     radius_cells: float,
     lethal_below: float,
     room_cells: float = 0.0,
+    walls: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(cost, lethal, unknown, questionable)`` arrays of the shape of ``traversability``.
 
@@ -87,23 +90,17 @@ def costmap_layers(
     :data:`UNKNOWN_COST`); questionable: cells of a region (``region`` id > 0) no press speaks
     for (``probed``, bool per cell). ``cost`` is ``inf`` on lethal cells,
     ``cost_from_traversability(T)`` elsewhere, plus :data:`ROOM_COST` on the cells within
-    ``room_cells`` of ``T <= lethal_below`` that the inflation leaves free (cell units, centre to
-    centre, as ``radius_cells``).
+    ``room_cells`` of a ``walls`` cell (bool) that the inflation leaves free (cell units, centre
+    to centre, as ``radius_cells``).
     """
     t = np.asarray(traversability)
     unknown = ~np.isfinite(t)
     with np.errstate(invalid="ignore"):
-        raw = t <= lethal_below
-    if room_cells > radius_cells and raw.any() and not raw.all():
-        dist = ndimage.distance_transform_edt(~raw)
-        lethal = dist <= radius_cells + 1e-9 if radius_cells > 0 else raw.copy()
-        cramped = (dist <= room_cells + 1e-9) & ~lethal
-    else:
-        lethal, cramped = inflate(raw, radius_cells), None
+        lethal = inflate(t <= lethal_below, radius_cells)
     cost = cost_from_traversability(np.where(unknown, 1.0, t))
     cost[unknown] = UNKNOWN_COST
-    if cramped is not None:
-        cost[cramped] += np.float32(ROOM_COST)
+    if walls is not None and room_cells > 0 and walls.any():
+        cost[inflate(np.asarray(walls, dtype=bool), room_cells) & ~lethal] += np.float32(ROOM_COST)
     cost[lethal] = np.inf
     questionable = (region > 0) & ~np.asarray(probed, dtype=bool)
     return cost, lethal, unknown, questionable
@@ -117,16 +114,17 @@ def costmap_from_traversability(
     region: np.ndarray | None = None,
     probed: np.ndarray | None = None,
     room_m: float = 0.0,
+    walls: np.ndarray | None = None,
 ) -> Costmap:
     """A whole-map :class:`Costmap` (the mapper's incremental one gives the same values);
-    ``room_m`` (m): see :func:`costmap_layers`' ``room_cells``."""
+    ``room_m`` (m) and ``walls``: see :func:`costmap_layers`' ``room_cells``."""
     if region is None:
         region = np.zeros(geometry.shape, dtype=np.int32)
     if probed is None:
         probed = np.zeros(geometry.shape, dtype=bool)
     cost, lethal, unknown, questionable = costmap_layers(
         traversability, region, probed, footprint_radius_m / geometry.resolution, lethal_below,
-        room_m / geometry.resolution)
+        room_m / geometry.resolution, walls)
     return Costmap(geometry, cost, lethal, unknown, questionable, float(footprint_radius_m))
 
 

@@ -43,7 +43,7 @@ def test_simulation_scenario_probes_plants_then_water_and_reaches_the_goal(missi
     water = next(p for p in run.report["probes"] if p["region"] == "deep-water")
     assert water["collapsibility"] >= 0.95
     water_seen = run.first(lambda s: s.patch_t["deep-water"] == pytest.approx(0.3, abs=0.02))
-    assert water_seen is not None and water_seen.probes == 1  # semi-untraversable, before its probe
+    assert water_seen is not None and water_seen.t < water["stamp"]  # semi-untraversable, before its probe
     assert run.report["outcome"] == "reached"
     assert run.report["falls"] == [] and run.report["regions_entered"] == []
     assert run.report["safety_violations"] == []

@@ -83,9 +83,11 @@ def test_an_odometry_jump_stops_the_base_and_the_mission_finishes(jumped):
     assert report["falls"] == [] and report["safety_violations"] == []
     [stop] = report["perception_stops"]
     assert stop["t"] == pytest.approx(20.0, abs=1e-6)
-    # the 0.5 m jump plus the tick's own walk: at most robot.speed / rate = 0.08 m
+    # the 0.5 m jump plus the tick's own walk, in whatever direction: at most robot.speed / rate
+    # = 0.08 m either way
     jumped_m = float(re.search(r"odometry jumped ([0-9.]+) m in one tick", stop["cause"]).group(1))
-    assert 0.5 <= jumped_m <= 0.5 + mission.robot.speed / mission.limits.rate
+    walk = mission.robot.speed * mission.limits.period
+    assert 0.5 - walk <= jumped_m <= 0.5 + walk
     # back once a frame captured after the jump is in the maps: the camera's latency plus a tick or two
     assert 20.0 < stop["until"] <= 20.0 + 0.6
     assert any("the map frame absorbs it" in e for _, e in report["events"])

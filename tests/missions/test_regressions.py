@@ -125,18 +125,19 @@ def test_with_the_halo_labelled_and_every_cell_spread_to_the_robot_is_walled_in(
 
 def test_a_turn_beside_a_block_does_not_swing_the_legs_into_it(mission_runs):
     """A 0.6 m block 0.4 m beside the way round a bush: stopped beside it, the robot once turned
-    on the spot and its rear thigh, 0.48 m from the base centre, struck the block's corner. The
-    turn is now refused for the body's sweep (logged once, with the relief cell), the robot
-    backs straight and walks round, and nothing but its feet touches the world."""
+    on the spot and its rear thigh, 0.48 m from the base centre, struck the block's corner. Two
+    rules keep its legs off it now: a turn that would sweep the body's box over relief is
+    refused (logged once, with the relief cell), and the planner pays to keep the body's swept
+    radius from lethal ground where there is room (``ROOM_COST``), so the robot seldom stops
+    that close. Nothing but its feet touches the world."""
     run = mission_runs(str(HERE / "turn-beside-a-block.yaml"))
     report = run.report
     assert report["outcome"] == "reached", report["reason"]
     assert report["falls"] == [] and report["regions_entered"] == [] and report["safety_violations"] == []
     refusals = [e for _, e in report["events"] if e.startswith("refused at") and "sweep the body over relief" in e]
-    assert refusals, report["events"]
-    # the relief it names is the block's corner (3.5, -2.39), as the map reads it
-    x, y = (float(v) for v in refusals[0].rsplit("(", 1)[1].rstrip(")").split(", "))
-    assert abs(x - 3.5) < 0.15 and abs(y + 2.39) < 0.15
+    for refusal in refusals:  # any relief it names is the block's corner (3.5, -2.39), as the map reads it
+        x, y = (float(v) for v in refusal.rsplit("(", 1)[1].rstrip(")").split(", "))
+        assert abs(x - 3.5) < 0.15 and abs(y + 2.39) < 0.15
     assert unmet_expectations(run.mission, report) == []
 
 

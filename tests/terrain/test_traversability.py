@@ -77,11 +77,12 @@ def test_costmap_masks_and_costs():
     assert cm.is_lethal(np.array([[-1.0, 0.5]]))[0]  # outside the map: does not exist
 
 
-def test_room_to_turn_costs_more_out_to_the_swept_radius():
-    """One lethal cell at (5, 5) of 0.1 m cells, a footprint of 0.1 m (1 cell) and room of
-    0.25 m (2.5 cells): the cells 1 < d <= 2.5 cells from it (d = sqrt 2, 2, sqrt 5) pay
-    ROOM_COST (2) on top of clear ground's 1; d = sqrt 8 and beyond do not; lethal stays lethal. The
-    mapper's incremental costmap with the same room equals the whole-map one."""
+def test_room_to_turn_costs_more_out_to_the_swept_radius_of_a_wall():
+    """One wall cell (a step the legs cannot take) at (5, 5) of 0.1 m cells, lethal, a footprint
+    of 0.1 m (1 cell) and room of 0.25 m (2.5 cells): the cells 1 < d <= 2.5 cells from it (d =
+    sqrt 2, 2, sqrt 5) pay ROOM_COST (2) on top of clear ground's 1; d = sqrt 8 and beyond do
+    not; lethal stays lethal. A lethal cell that is no wall (a press read it collapsible) gets
+    no band. The mapper's incremental costmap with the same room equals the whole-map one."""
     from terraprobe.terrain import TerrainMapper
     from terraprobe.terrain.traversability import ROOM_COST
 
@@ -89,14 +90,20 @@ def test_room_to_turn_costs_more_out_to_the_swept_radius():
     geo = GridGeometry((0.0, 0.0), 0.1, (11, 11))
     t = np.full((11, 11), 1.0, np.float32)
     t[5, 5] = 0.0
-    cm = costmap_from_traversability(geo, t, footprint_radius_m=0.1, room_m=0.25)
+    walls = np.zeros((11, 11), bool)
+    walls[5, 5] = True
+    cm = costmap_from_traversability(geo, t, footprint_radius_m=0.1, room_m=0.25, walls=walls)
     assert np.isinf(cm.cost[5, 6]) and cm.lethal[5, 6]
     for i, j in ((6, 6), (5, 7), (6, 7)):
         assert cm.cost[i, j] == pytest.approx(3.0), (i, j)
     assert cm.cost[7, 7] == pytest.approx(1.0) and cm.cost[5, 8] == pytest.approx(1.0)
     assert (cm.cost == 3.0).sum() == 4 + 4 + 8  # d = sqrt 2, 2, sqrt 5
-    mapper = TerrainMapper(geo)
+    collapsible = costmap_from_traversability(geo, t, footprint_radius_m=0.1, room_m=0.25, walls=np.zeros_like(walls))
+    assert (collapsible.cost[np.isfinite(collapsible.cost)] == 1.0).all()
+    mapper = TerrainMapper(geo)  # critical_step 0.045 m: a 0.3 m step is a wall
     mapper.map["traversability"][...] = t
+    mapper.map["step"][...] = 0.0
+    mapper.map["step"][5, 5] = 0.3
     mapper.map["observed"][...] = True
-    incremental = mapper.costmap(0.1, 0.25)
-    np.testing.assert_array_equal(incremental.cost, cm.cost)
+    np.testing.assert_array_equal(mapper.walls(), walls)
+    np.testing.assert_array_equal(mapper.costmap(0.1, 0.25).cost, cm.cost)
