@@ -423,16 +423,10 @@ class TerrainMapper:
 
     def _confirms(self, depth: float, depths: list[float]) -> bool:
         """Whether a pair of agreeing presses whose deeper one lies ``depth`` m inside the region
-        confirms an intermediate reading: ``confirm_depth`` deep less one cell, or as deep as
-        the region goes (``depths[-1]`` holds its deepest cell's depth, :meth:`_press_depths`).
-        The follow-up press is aimed ``confirm_depth`` deep (:meth:`probe_candidates`); the cell
-        of slack is for the region's rim, which moves by a cell as the region is seen again
-        (on soft-but-walkable with learned at seed 1 a press aimed 0.25 m deep lay 0.212 m deep
-        a second later, and the confirmation it made was undone)."""
+        confirms an intermediate reading: ``confirm_depth`` or deeper, or as deep as the region
+        goes (``depths[-1]`` holds its deepest cell's depth, :meth:`_press_depths`)."""
         need = self.config.confirm_depth
-        if need is None:
-            return True
-        return depth >= min(float(need) - self.geometry.resolution, depths[-1]) - 1e-9
+        return need is None or depth >= min(float(need), depths[-1]) - 1e-9
 
     def region_depth(self, region_id: int) -> tuple[Box, np.ndarray]:
         """The region's box and, per cell of it, how deep the cell lies inside the region (m:

@@ -318,23 +318,6 @@ def test_agreeing_presses_at_the_edge_confirm_nothing_until_one_lies_deep():
     assert mapper.map["collapsibility"][40, 9] == pytest.approx(0.55) and not mapper.needs_deep_press(rid)
 
 
-def test_a_follow_up_press_one_cell_short_of_confirm_depth_confirms():
-    """The follow-up press is aimed ``confirm_depth`` (0.25 m, cell j = 4) deep and accepted one
-    cell shallower: the region's rim moves by a cell as it is seen again, and a confirmation
-    must not come undone by it. Cell j = 3 (0.2 m deep) confirms the edge press at j = 2
-    (0.15 m); another press at j = 2 does not."""
-    mapper, _ = _band_mapper(2.0)
-    (rid,) = mapper.regions.ids()
-    mapper.apply_probe(rid, 0.5, at=(0.5, 0.1))
-    mapper.apply_probe(rid, 0.55, at=(1.0, 0.125))  # j = 2 again: 0.15 m deep
-    assert mapper.needs_deep_press(rid)
-    ij = mapper.probe_candidates(rid)
-    assert (ij[:, 1] >= 4).all()  # aimed 0.25 m deep
-    mapper.apply_probe(rid, 0.55, at=(1.5, 0.175))  # j = 3: 0.2 m deep
-    assert not mapper.needs_deep_press(rid)
-    assert mapper.map["collapsibility"][40, 9] == pytest.approx(0.55)  # (2.025, 0.475): confirmed, 0.6 m on
-
-
 def test_in_a_region_thinner_than_confirm_depth_its_deepest_cells_confirm():
     """A 0.3 m wide strip (cells j = 0..5) is at most 3 cells (0.15 m) deep: a press in its
     deepest cells (j = 2, 3, which are also the only ones ``probe_inset`` deep) is as deep as the
