@@ -196,10 +196,8 @@ class Approach(MissionBehaviour):
             self.feedback_message = f"turning to face the probe point ({bearing:.2f} rad)"
             return Status.RUNNING
         if self._path is None or len(self._path) < 2:
-            # the feet may not leave the way for unprobed questionable ground: plan round it
-            costmap = services.maps.costmap() if safety.policy.allow_questionable else services.maps.costmap_off_questionable()
             try:
-                plan = plan_leaving_lethal(services, costmap, tuple(xy), tuple(target.stand))
+                plan = plan_leaving_lethal(services, services.maps.costmap(), tuple(xy), tuple(target.stand))
             except NoPathError as exc:
                 return self.fail(f"stand point unreachable: {exc}")
             except PluginCallError as exc:
@@ -216,10 +214,8 @@ class Approach(MissionBehaviour):
         status, self.feedback_message = self._driver.step(self._path)
         if status == Status.FAILURE:
             self._path = None  # replan from here next tick
-            # unseen ground ahead is looked at on the next tick, and a region grown over the way
-            # is planned round (the way keeps off unprobed ground); anything else ends the approach
-            kind = self._driver.hazard.kind
-            return Status.RUNNING if kind in (HazardKind.UNSEEN, HazardKind.UNPROBED) else Status.FAILURE
+            # unseen ground ahead is looked at on the next tick; anything else ends the approach
+            return Status.RUNNING if self._driver.hazard.kind is HazardKind.UNSEEN else Status.FAILURE
         return status
 
     def terminate(self, new_status: Status) -> None:

@@ -23,10 +23,6 @@ from terraprobe.terrain.grid import regrid_array
 #: few centimetres by which the gait strays from the path never put a foot on them.
 PLANNING_MARGIN = 0.1
 
-#: m kept beyond the footprint from ground the feet may not enter, on the way to a probe stand:
-#: the step check tests each step 2 cm either way (a cell), and stands keep 0.05 m.
-STEP_MARGIN = 0.05
-
 #: m: a give-up near a point avoids the unprobed cells this close to it: the arm's reach (0.7 m)
 #: and the footprint (0.3 m), the ground a stand near there would have pressed.
 GIVE_UP_RADIUS = 1.0
@@ -75,7 +71,6 @@ class MapView:
         #: layer): a result computed at one version and robot state holds until either changes.
         self.version = 0
         self._costmap: Costmap | None = None
-        self._off_questionable: tuple[int, Costmap] | None = None  # (version, costmap)
 
     @property
     def geometry(self):
@@ -183,25 +178,6 @@ class MapView:
             cm.cost[avoid] = np.inf
             cm.lethal |= avoid
         return cm
-
-    def costmap_off_questionable(self) -> Costmap:
-        """:meth:`costmap` with the cells of questionable regions no press speaks for lethal
-        too, grown by the footprint radius plus :data:`STEP_MARGIN` (the step check tests each
-        step 2 cm either way, and a probe stand keeps 0.05 m more): the way to a probe stand,
-        which the feet may not leave for such ground. Planned on the plain costmap, the way
-        hugged lethal ground's costly rim and crossed the region's (on pit-rim-presses, after a
-        first press), and the step check refused it."""
-        cm = self.costmap()
-        if self._off_questionable is None or self._off_questionable[0] != self.version:
-            off = cm
-            if cm.questionable is not None and np.asarray(cm.questionable).any():
-                grown = ndimage.binary_dilation(np.asarray(cm.questionable, dtype=bool),
-                                                structure=self.disk(self.footprint_radius + STEP_MARGIN))
-                off = cm.copy()
-                off.cost[grown] = np.inf
-                off.lethal |= grown
-            self._off_questionable = (self.version, off)
-        return self._off_questionable[1]
 
     def disk(self, radius: float | None = None) -> np.ndarray:
         """Boolean structuring element of a disk of ``radius`` m (default the footprint's)."""

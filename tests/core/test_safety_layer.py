@@ -289,19 +289,3 @@ def test_ground_lethal_as_the_footprint_comes_over_it_is_not_stood_on(services):
     services.mapper.map["traversability"][38, 33] = 0.1
     services.maps.invalidate()
     assert services.maps.stood_on[38, 33] and services.safety.safety_layer()[38, 33] == 0
-
-
-def test_the_way_to_a_stand_keeps_the_footprint_off_unprobed_regions(services):
-    """The region's cells (24..29, 18..22) no press speaks for are lethal on the costmap the
-    approach plans on, grown by the footprint's 0.3 m plus STEP_MARGIN 0.05 m (offsets within
-    0.35 m; 7 cells along an axis computes as 0.35000000000000003 m and is out): cell 18, 6
-    cells before the region's first row, is lethal there, cell 17 is not. The plain costmap
-    keeps them routable. Once a press speaks for the region, the way may cross it."""
-    rid = _plant_region(services)
-    plain = services.maps.costmap()
-    off = services.maps.costmap_off_questionable()
-    assert not plain.lethal[18, 20] and not plain.lethal[26, 20]
-    assert off.lethal[26, 20] and off.lethal[18, 20] and np.isinf(off.cost[18, 20])
-    assert not off.lethal[17, 20] and not off.lethal[16, 20]
-    services.maps.apply_probe(rid, 0.0)
-    assert not services.maps.costmap_off_questionable().lethal[26, 20]
