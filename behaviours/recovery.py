@@ -73,6 +73,12 @@ class NoProgress(MissionBehaviour):
 #: m: the unseen ground is turned to only when this near after backing up.
 FACE_WITHIN_M = 3.0
 
+#: m: a way back shorter than this (the trail lethal just behind the robot) is none: pure
+#: pursuit to a point a few centimetres off turns the robot on the spot, and beside a pit the
+#: turn swings its feet past the footprint's rim onto it (batch 31415, s002: a 0.07 m way back,
+#: a 1.7 rad turn, a fall). The back-up fails instead, and the progress checker ends ``stuck``.
+MIN_WAY_BACK_M = 0.2
+
 
 class BackUpParams(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
@@ -132,6 +138,7 @@ class BackUp(MissionBehaviour):
         self._path = back_up_path(np.asarray(services.safety.trail, dtype=float), self._look, params.distance,
                                   params.view_distance, params.max_distance, services.safety.lethal_under)
         length = float(np.linalg.norm(np.diff(self._path, axis=0), axis=1).sum()) if len(self._path) > 1 else 0.0
+        self._length = length
         self._since = services.now()
         self._budget = 3.0 * length / params.speed + 5.0
         self._backed = False
@@ -144,6 +151,9 @@ class BackUp(MissionBehaviour):
         if len(self._path) < 2:
             services.rig.stop()
             return self.fail("no trail to back up along")
+        if not self._backed and self._length < MIN_WAY_BACK_M and not len(services.safety.lethal_cells(services.rig.state().pose.xy)):
+            services.rig.stop()
+            return self.fail(f"no way back: {self._length:.2f} m of safe trail behind (at least {MIN_WAY_BACK_M} m)")
         pose = services.rig.state().pose
         remaining = float(np.linalg.norm(self._path[-1] - pose.xy))
         if services.now() - self._since > self._budget:
@@ -159,14 +169,7 @@ class BackUp(MissionBehaviour):
                                             self.params.lookahead, max_yaw_rate=limits.yaw_rate)
         touching = services.safety.lethal_cells(pose.xy) if self._backing_out else ()
         if len(touching):
-            # the footprint's rim on lethal ground: a turn swings the feet round inside it, onto
-            # that ground (batch 31415, s002: the front feet onto a pit). Straight back first,
-            # while that step touches no lethal cell the footprint does not touch now
-            forward, yaw_rate = min(self.params.speed, limits.forward), 0.0
-            end = step_poses(pose, -forward, 0.0, services.mission.limits.period)[-1]
-            if not np.isin(services.safety.lethal_cells(end), touching).all():
-                services.rig.stop()
-                return self.fail(f"backing out stopped: lethal ground behind as well ({remaining:.2f} m left)")
+            return self._leave_contact(pose, touching, remaining)
         if forward > 0 and not self._backing_out:
             # the trail bears the robot; a step that strays a few centimetres off it must not
             # touch ground the map holds lethal (unseen cells at the trail's rim are not refused:
@@ -184,6 +187,32 @@ class BackUp(MissionBehaviour):
         services.rig.set_velocity(backward, yaw_rate)
         turning = "" if body is None else f" (not turning: {body})"
         self.feedback_message = f"backing up: {remaining:.2f} m to go{turning}"
+        return Status.RUNNING
+
+    def _leave_contact(self, pose: Pose2D, touching: np.ndarray, remaining: float) -> Status:
+        """The footprint's rim on lethal ground (``touching``: flat cell indices): leave it
+        straight, backwards when the contact lies ahead and forwards when it lies behind. A turn
+        swings the feet round inside the footprint, onto that ground, and the trail's first
+        points lie where the contact began (batch 31415, s002: turning, then backing, put the
+        feet onto a pit's corner). Stops when that step would touch a lethal cell the footprint
+        does not touch now."""
+        services = self.services
+        geo = services.maps.geometry
+        ij = np.column_stack(np.unravel_index(np.asarray(touching), geo.shape))
+        contact = geo.cell_to_world(ij).mean(axis=0)
+        ahead = math.cos(pose.yaw) * (contact[0] - pose.x) + math.sin(pose.yaw) * (contact[1] - pose.y)
+        speed = min(self.params.speed, services.rig.speed_limits.forward) * (-1.0 if ahead >= 0 else 1.0)
+        end = step_poses(pose, speed, 0.0, services.mission.limits.period)[-1]
+        if not np.isin(services.safety.lethal_cells(end), touching).all():
+            services.rig.stop()
+            return self.fail(f"backing out stopped: lethal ground on both sides ({remaining:.2f} m left)")
+        step, _, body = services.safety.guard(pose, speed, 0.0, services.mission.limits.period)
+        if body is not None and step == 0.0:
+            services.rig.stop()
+            return self.fail(f"backing out stopped: {body} ({remaining:.2f} m left)")
+        services.rig.set_velocity(step, 0.0)
+        way = "backwards" if speed < 0 else "forwards"
+        self.feedback_message = f"leaving lethal ground {way}, straight ({remaining:.2f} m to go)"
         return Status.RUNNING
 
     def _face_unseen(self, pose: Pose2D) -> Status:

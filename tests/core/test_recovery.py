@@ -268,5 +268,30 @@ def test_backing_out_stops_when_straight_back_meets_lethal_ground_too():
     _lethal(services, (1.25, 0.0), (0.725, 0.075))
     node = _back_up(services)
     assert _tick(node, services, 0.0) == Status.FAILURE
-    assert node.feedback_message.startswith("backing out stopped: lethal ground behind as well")
+    assert node.feedback_message.startswith("backing out stopped: lethal ground on both sides")
     assert rig.command == (0.0, 0.0)
+
+
+def test_backing_out_of_contact_behind_it_walks_forwards_straight():
+    """The lethal cell 0.25 m behind the base instead (the robot has turned since it came): it
+    leaves the contact forwards, straight, at 0.15 m/s, not backing onto it."""
+    rig = _rig((1.0, 0.0), yaw=0.0)
+    services = _services(rig, [(1.0, 1.0 - 0.1 * k) for k in range(11)])
+    _lethal(services, (0.775, 0.0))
+    node = _back_up(services)
+    assert _tick(node, services, 0.0) == Status.RUNNING
+    assert rig.command == pytest.approx((0.15, 0.0))
+    assert node.feedback_message.startswith("leaving lethal ground forwards")
+
+
+def test_a_way_back_of_a_few_centimetres_is_none():
+    """Lethal ground 0.1 m back along the trail leaves a way back of 0.05 m: pure pursuit to a
+    point that near would only turn the robot on the spot (beside a pit, swinging its feet onto
+    it), so the back-up fails with the reason instead, without a command."""
+    rig = _rig((1.0, 0.0), yaw=0.0)
+    services = _services(rig, [(0.05 * k, 0.0) for k in range(21)])
+    services.safety.lethal_under = lambda points: np.asarray(points)[:, 0] <= 0.9
+    node = _back_up(services)
+    assert _tick(node, services, 0.0) == Status.FAILURE
+    assert node.feedback_message == "no way back: 0.05 m of safe trail behind (at least 0.2 m)"
+    assert rig.command in (None, (0.0, 0.0))
