@@ -36,8 +36,8 @@ class MapView:
     """The mapper's maps with the mission's overlays, and the costmap planning reads.
 
     ``footprint_radius`` (m) inflates lethal cells; ``turn_room`` (m, the body's swept radius)
-    is how far from lethal ground planning pays to keep, where it can, so that the robot can turn
-    on the spot; ``coverage`` (m, ``probing.coverage``) is how far a press speaks (None: its
+    is how far from walls (a step the legs cannot take) planning pays to keep, where it can, so
+    that the robot can turn on the spot; ``coverage`` (m, ``probing.coverage``) is how far a press speaks (None: its
     whole region); ``timed`` runs map work and counts its wall time
     (:meth:`terraprobe.calls.PluginCaller.timed`)."""
 

@@ -497,19 +497,15 @@ class TerrainMapper:
             score_var[take] = v[take]
         geometric = geometric_traversability(self.map["roughness"][sl], self.map["slope"][sl], g.w_roughness,
                                              g.critical_roughness, g.w_slope, g.critical_slope)
-        if g.critical_step is not None:  # a step the legs cannot take is untraversable, whatever the plane says
-            with np.errstate(invalid="ignore"):
-                geometric = np.where(self.map["step"][sl] > g.critical_step, np.float32(0.0), geometric)
         geometric_var = ((g.w_roughness / g.critical_roughness) ** 2 * self.map["roughness_variance"][sl]
                          + (g.w_slope / g.critical_slope) ** 2 * self.map["slope_variance"][sl])
         t, v = hierarchical_traversability(self.map["collapsibility"][sl], score, geometric,
                                            self.map["collapsibility_variance"][sl], score_var, geometric_var)
-        if g.critical_step is not None:
-            # beyond Algorithm 1, whose class and probe branches never look at geometry: a step
-            # in the ground's own heights (vegetation cells have none) is a wall whatever the
-            # cell's class or press read, a block standing in water, a rock in a puddle
-            with np.errstate(invalid="ignore"):
-                t = np.where(self.map["step"][sl] > g.critical_step, np.float32(0.0), t)
+        # the step gate, whatever the plane says, and beyond Algorithm 1, whose class and probe
+        # branches never look at geometry: a step in the ground's own heights (vegetation cells
+        # have none) is a wall whatever the cell's class or press read, a block standing in
+        # water, a rock in a puddle
+        t = np.where(self.walls(box), np.float32(0.0), t)
         self.map["traversability"][sl] = t
         self.map["traversability_variance"][sl] = v
         self._pending = self._pending.union(box)

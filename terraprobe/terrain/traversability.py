@@ -34,7 +34,8 @@ UNKNOWN_COST: float = 2.0
 #: cannot take): the planner keeps the robot where its body can turn on the spot when there is
 #: room to (Nav2's inflation cost between the inscribed and the circumscribed radius), and still
 #: passes a narrower gap. Only walls: the body may swing over collapsible ground, and a band
-#: round every lethal cell moved every way round a patch (two falls in 21 generated scenes).
+#: round every lethal cell moved every way round a patch (on 21 generated scenes, a fall and a
+#: ``no_path`` that the code without the band did not have).
 ROOM_COST: float = 2.0
 
 
