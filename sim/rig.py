@@ -57,11 +57,18 @@ CAMERA_MOUNT = (0.33, 0.0, 0.04)
 FALL_TILT = 0.6  # rad
 FALL_HEIGHT = 0.22  # m, trunk COM above the nominal ground
 SAMPLE_BUFFER_S = 30.0  # s of tip samples kept
-#: The AlienGo's body on the ground (m). The feet, under the hips and thigh offsets, lie within
-#: 0.28 m of the base centre, so a 0.3 m disk covers them as they swing. The box holds every
-#: collision shape of the trunk, legs and stowed arm while the robot stands, trots, backs and
-#: turns on the spot: the rear thighs slope back from the hips, so their knees reach 0.46 m
-#: behind the base centre, further than the trunk's 0.32 (measured in
+#: The AlienGo's toes (m from the base centre, the toe sphere included) trotting at forward speed
+#: v (m/s) reach ``TOE_REACH_M + TOE_REACH_S * v``: they stand 0.31 m out (under the hips and
+#: the thigh offsets, splayed a little) and the stride carries them further the faster the trot
+#: (measured in tests/sim/test_footprint.py: 0.348 m at 0.4 m/s, 0.411 m at 1 m/s).
+TOE_REACH_M = 0.31
+TOE_REACH_S = 0.11  # s
+#: The AlienGo's body on the ground (m). The 0.3 m disk is short of the toes by 1 to 3 cm
+#: standing, turning and backing (:data:`TOE_REACH_M`), and by 5 cm trotting at 0.4 m/s; along a
+#: path the planner's 0.1 m margin (``terraprobe.map_view.PLANNING_MARGIN``) holds them. The
+#: box holds every collision shape of the trunk, legs and stowed arm while the robot stands,
+#: trots, backs and turns on the spot: the rear thighs slope back from the hips, so their knees
+#: reach 0.46 m behind the base centre, further than the trunk's 0.32 (measured in
 #: tests/sim/test_footprint.py: x from -0.463 to 0.448 m, y within 0.185 m; the box keeps 1 cm
 #: beyond that).
 FOOTPRINT = Footprint(radius=0.3, length=0.93, width=0.39, offset=-0.01)

@@ -1,5 +1,6 @@
 """The AlienGo's body box (``sim.rig.FOOTPRINT``) holds every collision shape of the robot, in
-real pybullet physics, while it stands, trots, backs and turns on the spot.
+real pybullet physics, while it stands, trots, backs and turns on the spot; and how far its toes
+reach (``sim.rig.TOE_REACH_M``, ``TOE_REACH_S``) against the feet disk and the planning margin.
 
 Each shape's extreme points are taken from pybullet's own collision data (box corners, sphere
 centres plus radius) in the base frame; the box must hold them all. The rear thighs slope back
@@ -88,3 +89,62 @@ def test_the_body_box_holds_the_robot_as_it_walks_and_turns():
     # the rear knees reach well past the trunk's half length (0.3235 m), and past the 0.3 m disk
     assert rear < -0.42
     assert FOOTPRINT.swept_radius == pytest.approx(math.hypot(0.475, 0.195))
+
+
+def toe_reach(rig) -> float:
+    """m: the farthest toe from the base centre, in the ground plane, the toe sphere included."""
+    from terraprobe.sim.robot import FOOT_RADIUS
+
+    inner = rig
+    while hasattr(inner, "inner"):
+        inner = inner.inner
+    p, c, rid = inner._p, inner._cid, inner._rid
+    base = p.getBasePositionAndOrientation(rid, physicsClientId=c)[0]
+    toes = [j for j in range(p.getNumJoints(rid, physicsClientId=c))
+            if b"toe" in p.getJointInfo(rid, j, physicsClientId=c)[12].lower()]
+    assert len(toes) == 4
+    return max(math.hypot(w[0] - base[0], w[1] - base[1])
+               for w in (p.getLinkState(rid, j, physicsClientId=c)[0] for j in toes)) + FOOT_RADIUS
+
+
+def _reach_over(rig, commands) -> float:
+    """m: the farthest toe reach over 3 s of each (forward m/s, yaw rate rad/s) command."""
+    reach = toe_reach(rig)
+    for forward, yaw_rate in commands:
+        for _ in range(15):
+            rig.set_velocity(forward, yaw_rate, deadline=math.inf)
+            rig.step(0.2)
+            reach = max(reach, toe_reach(rig))
+        assert rig.fall() is None, rig.fall()
+    return reach
+
+
+def test_the_toes_reach_further_the_faster_the_trot():
+    """Standing, the toes lie under the hips and thigh offsets: hypot(0.2399, 0.051 + 0.083) =
+    0.275 m plus the 0.0265 m toe sphere, 0.302 m, a little more with the legs' splay. Trotting,
+    the stride carries them out by about 0.11 m per m/s: within 1 cm of ``TOE_REACH_M +
+    TOE_REACH_S * v`` at 0.4 and 1 m/s (straight, and turning at the rig's 0.8 rad/s)."""
+    from terraprobe.sim.rig import TOE_REACH_M, TOE_REACH_S
+
+    rig = make_rig(mission(bounds=(-8.0, -8.0, 10.0, 8.0)))
+    standing = toe_reach(rig)
+    assert standing == pytest.approx(TOE_REACH_M, abs=0.01) and standing > math.hypot(0.2399, 0.134) + 0.0265
+    for speed in (0.4, 1.0):
+        reach = _reach_over(rig, [(speed, 0.0), (speed, 0.8), (speed, -0.8)])
+        assert reach == pytest.approx(TOE_REACH_M + TOE_REACH_S * speed, abs=0.01), (speed, reach)
+    rig.close()
+
+
+def test_along_a_path_the_planning_margin_holds_the_trotting_toes():
+    """Paths keep the footprint disk plus ``PLANNING_MARGIN`` from lethal cells. At the missions'
+    0.4 m/s the toes reach past the disk, but at least 4 cm short of the disk plus margin; the
+    disk alone falls short of them even standing and turning on the spot (the limitation the
+    README states)."""
+    from terraprobe.map_view import PLANNING_MARGIN
+
+    rig = make_rig(mission(bounds=(-6.0, -6.0, 8.0, 6.0)))
+    disk = rig.footprint.radius
+    careful = _reach_over(rig, [(0.0, 0.8), (0.0, -0.8), (-0.15, 0.0)])
+    trot = _reach_over(rig, [(0.4, 0.0), (0.4, 0.8), (0.4, -0.8)])
+    rig.close()
+    assert disk < careful < trot < disk + PLANNING_MARGIN - 0.04, (careful, trot)

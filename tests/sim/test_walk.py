@@ -125,13 +125,3 @@ def test_commands_are_clipped_to_the_rigs_speed_limits():
         speeds.append(rig.state().speed)
     assert sum(speeds[-10:]) / 10 == pytest.approx(limits.forward, rel=0.05)
     rig.close()
-
-
-def test_the_aliengo_states_its_feet_disk():
-    """The feet stand under the hips (0.2399 m along x, 0.051 m aside) and the thigh offsets
-    (0.083 m further out): at most hypot(0.2399, 0.134) = 0.275 m from the base centre, inside
-    the 0.3 m disk (the body's box is measured in test_footprint.py)."""
-    from terraprobe.sim.rig import FOOTPRINT
-
-    assert FOOTPRINT.radius == 0.3
-    assert math.hypot(0.2399, 0.051 + 0.083) < FOOTPRINT.radius
