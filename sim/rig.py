@@ -60,7 +60,8 @@ SAMPLE_BUFFER_S = 30.0  # s of tip samples kept
 #: The AlienGo's toes (m from the base centre, the toe sphere included) trotting at forward speed
 #: v (m/s) reach ``TOE_REACH_M + TOE_REACH_S * v``: they stand 0.31 m out (under the hips and
 #: the thigh offsets, splayed a little) and the stride carries them further the faster the trot
-#: (measured in tests/sim/test_footprint.py: 0.348 m at 0.4 m/s, 0.411 m at 1 m/s).
+#: (measured in tests/sim/test_footprint.py: at 0.4 m/s 0.348 m straight and 0.354 m turning at
+#: 0.8 rad/s; at 1 m/s 0.411 m).
 TOE_REACH_M = 0.31
 TOE_REACH_S = 0.11  # s
 #: The AlienGo's body on the ground (m). The 0.3 m disk is short of the toes by 1 to 3 cm
