@@ -151,10 +151,10 @@ class BackUp(MissionBehaviour):
         if len(self._path) < 2:
             services.rig.stop()
             return self.fail("no trail to back up along")
-        if not self._backed and self._length < MIN_WAY_BACK_M and not len(services.safety.lethal_cells(services.rig.state().pose.xy)):
+        pose = services.rig.state().pose
+        if not self._backed and self._length < MIN_WAY_BACK_M and not len(services.safety.lethal_cells(pose.xy)):
             services.rig.stop()
             return self.fail(f"no way back: {self._length:.2f} m of safe trail behind (at least {MIN_WAY_BACK_M} m)")
-        pose = services.rig.state().pose
         remaining = float(np.linalg.norm(self._path[-1] - pose.xy))
         if services.now() - self._since > self._budget:
             services.rig.stop()
@@ -202,11 +202,12 @@ class BackUp(MissionBehaviour):
         contact = geo.cell_to_world(ij).mean(axis=0)
         ahead = math.cos(pose.yaw) * (contact[0] - pose.x) + math.sin(pose.yaw) * (contact[1] - pose.y)
         speed = min(self.params.speed, services.rig.speed_limits.forward) * (-1.0 if ahead >= 0 else 1.0)
-        end = step_poses(pose, speed, 0.0, services.mission.limits.period)[-1]
+        dt = services.mission.limits.period
+        end = step_poses(pose, speed, 0.0, dt)[-1]
         if not np.isin(services.safety.lethal_cells(end), touching).all():
             services.rig.stop()
             return self.fail(f"backing out stopped: lethal ground on both sides ({remaining:.2f} m left)")
-        step, _, body = services.safety.guard(pose, speed, 0.0, services.mission.limits.period)
+        step, _, body = services.safety.guard(pose, speed, 0.0, dt)
         if body is not None and step == 0.0:
             services.rig.stop()
             return self.fail(f"backing out stopped: {body} ({remaining:.2f} m left)")

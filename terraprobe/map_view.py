@@ -37,8 +37,8 @@ class MapView:
 
     ``footprint_radius`` (m) inflates lethal cells; ``turn_room`` (m, the body's swept radius)
     is how far from walls (a step the legs cannot take) planning pays to keep, where it can, so
-    that the robot can turn on the spot; ``coverage`` (m, ``probing.coverage``) is how far a press speaks (None: its
-    whole region); ``timed`` runs map work and counts its wall time
+    that the robot can turn on the spot; ``coverage`` (m, ``probing.coverage``) is how far a
+    press speaks (None: its whole region); ``timed`` runs map work and counts its wall time
     (:meth:`terraprobe.calls.PluginCaller.timed`)."""
 
     def __init__(self, mapper: TerrainMapper, footprint_radius: float, coverage: float | None = None,

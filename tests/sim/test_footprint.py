@@ -37,12 +37,17 @@ def _shape_points(p, shape) -> tuple[list[tuple[float, float, float]], float] | 
     return None  # meshes: the hips, which lie within the trunk's box
 
 
-def body_extent(rig) -> tuple[float, float, float]:
-    """(rearmost x, frontmost x, largest |y|) of the robot's collision shapes in the base frame (m)."""
+def _pybullet(rig):
+    """(pybullet module, client id, robot body id) of the pybullet rig under any wrappers."""
     inner = rig
     while hasattr(inner, "inner"):
         inner = inner.inner
-    p, c, rid = inner._p, inner._cid, inner._rid
+    return inner._p, inner._cid, inner._rid
+
+
+def body_extent(rig) -> tuple[float, float, float]:
+    """(rearmost x, frontmost x, largest |y|) of the robot's collision shapes in the base frame (m)."""
+    p, c, rid = _pybullet(rig)
     base_pos, base_orn = p.getBasePositionAndOrientation(rid, physicsClientId=c)
     yaw = p.getEulerFromQuaternion(base_orn)[2]
     lo_x, hi_x, wide = 0.0, 0.0, 0.0
@@ -95,10 +100,7 @@ def toe_reach(rig) -> float:
     """m: the farthest toe from the base centre, in the ground plane, the toe sphere included."""
     from terraprobe.sim.robot import FOOT_RADIUS
 
-    inner = rig
-    while hasattr(inner, "inner"):
-        inner = inner.inner
-    p, c, rid = inner._p, inner._cid, inner._rid
+    p, c, rid = _pybullet(rig)
     base = p.getBasePositionAndOrientation(rid, physicsClientId=c)[0]
     toes = [j for j in range(p.getNumJoints(rid, physicsClientId=c))
             if b"toe" in p.getJointInfo(rid, j, physicsClientId=c)[12].lower()]
