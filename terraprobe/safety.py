@@ -37,6 +37,10 @@ FRINGE_CELLS = 4
 #: corner 0.5 m out, one cell).
 SWEEP_STEP_RAD = 0.1
 
+#: m: how much deeper a step may bring the body's box over a relief cell's centre before it is
+#: held to push the body on into relief (:meth:`SafetyMonitor.body_problem`): rounding only.
+DEEPER_M = 1e-4
+
 #: Ground found blind is marked this far (m) beyond the footprint: the point the follower finds
 #: blocked wanders by a few centimetres from tick to tick, and so do the cells it is blocked by.
 BLIND_MARGIN = 0.05
@@ -256,10 +260,14 @@ class SafetyMonitor:
         would sweep the body's box over relief (``RELIEF`` cells), or None when it would not.
 
         The box is tested at headings no more than :data:`SWEEP_STEP_RAD` apart along the step,
-        each at the position the command reaches by then. Relief the box already covers at
-        ``pose`` is excepted: the map can turn a cell beside the robot to relief after it came
-        there, and a step that sweeps no new relief never worsens the contact; every other
-        step is refused, so the robot cannot turn its legs into a wall it has seen."""
+        each at the position the command reaches by then. A relief cell it covers there is a
+        problem when the box holds the cell's centre deeper (m from the box's nearest edge,
+        negative outside it) than at ``pose``: a step that brings the body no deeper into
+        relief never worsens a contact, so the robot may leave relief the map found beside it
+        after it came there, and a cell the box's edge takes in by a few millimetres at one
+        position and not the next does not hold it; a step that would push the body on into
+        relief, a turn that swings a corner into a block the box already touches included, is
+        refused, so the robot cannot turn its legs into a wall it has seen."""
         fp = self.rig.footprint
         padded, rim = self._padded_safety()
         geo = self.maps.geometry
@@ -279,12 +287,19 @@ class SafetyMonitor:
             cells = cells[(cells >= 0).all(axis=1) & (cells[:, 0] < shape[0]) & (cells[:, 1] < shape[1])]
             return np.ravel_multi_index((cells[:, 0], cells[:, 1]), shape)
 
+        def depth(cells: np.ndarray, x: float, y: float, yaw: float) -> np.ndarray:
+            i, j = np.unravel_index(cells, shape)
+            dx = geo.origin[0] + (i - rim + 0.5) * res - x
+            dy = geo.origin[1] + (j - rim + 0.5) * res - y
+            c, s = math.cos(yaw), math.sin(yaw)
+            return np.minimum(fp.length / 2 - np.abs(c * dx + s * dy - fp.offset), fp.width / 2 - np.abs(c * dy - s * dx))
+
         flat = padded.ravel()
-        now = covered(pose.x, pose.y, pose.yaw)
         for x, y, yaw in zip(xs, ys, pose.yaw + turn * fracs):
             cells = covered(float(x), float(y), float(yaw))
             hit = cells[(flat[cells] & RELIEF) > 0]
-            hit = hit[~np.isin(hit, now)]
+            if len(hit):
+                hit = hit[depth(hit, float(x), float(y), float(yaw)) > depth(hit, pose.x, pose.y, pose.yaw) + DEEPER_M]
             if len(hit):
                 i, j = np.unravel_index(int(hit[0]), shape)
                 at = np.asarray(geo.origin) + (np.array([i, j]) - rim + 0.5) * res

@@ -53,6 +53,19 @@ SPREAD_CONFIDENCE: float = 0.9
 #: edge cells are only partly covered by it, and their class probability fuses lower.
 SPREAD_RIM_CELLS: int = 2
 
+#: Cells: a press that does not find lethal ground speaks, within its coverage, only for the
+#: region's ground it lies on: the cells joined to it through cells whose square of
+#: 2 * NECK_CELLS + 1 cells (0.35 m) lies in the region, and the cells within
+#: :data:`NECK_RIM_CELLS` of that ground. Two patches the segmenters' stray cells join (a bush
+#: on hard ground beside one over a pit, 0.7 m of bare ground between) meet through such a thin
+#: neck, and a press on the first would otherwise clear the second's near side.
+NECK_CELLS: int = 3
+
+#: Cells (along each axis: a square of 2 * NECK_RIM_CELLS + 1) round the ground a press lies
+#: on that it speaks for too: its patch's edge and corners, which lie NECK_CELLS from that
+#: ground, and a fringe of stray cells 0.1 m beyond.
+NECK_RIM_CELLS: int = 5
+
 
 @dataclass(frozen=True)
 class GeometryWeights:

@@ -40,7 +40,7 @@ from terraprobe.terrain.collapsibility import (
     press_cells,
     seed_cells,
 )
-from terraprobe.terrain.config import FIRM_BELOW, SPREAD_RIM_CELLS, MapperConfig
+from terraprobe.terrain.config import FIRM_BELOW, NECK_CELLS, NECK_RIM_CELLS, SPREAD_RIM_CELLS, MapperConfig
 from terraprobe.terrain.costmap import Costmap
 from terraprobe.terrain.elevation import cell_heights, fuse_elevation, point_height_variance
 from terraprobe.terrain.fusion import fuse
@@ -349,9 +349,14 @@ class TerrainMapper:
         # depths matter only where a reading may be in doubt (_reach): spare the distance transform
         depths = (self._press_depths(r.id, r.probes) if not all(self._lethal(p[2]) for p in r.probes)
                   else [0.0] * (len(r.probes) + 1))
+        region = None  # the region's box and cells, once a press needs them
         for k, (x, y, c) in enumerate(r.probes):
             reach = self._reach(r.probes, k, depths)
             near = target & self._within_coverage(box, (x, y), reach)
+            if near.any() and not self._lethal(c):
+                if region is None:
+                    region = self.regions.mask(r.id)
+                near &= self._press_ground(region, (x, y), reach, box)
             if self._doubtful(c, depths[k], depths[-1]) and reach < float(self.config.probe_coverage):
                 c = max(c, 1.0 - self.config.lethal_below)  # doubt is not walkable: lethal until confirmed
             worst[near] = np.fmax(worst[near], c)
@@ -386,6 +391,46 @@ class TerrainMapper:
         keep = np.unique(labels[covered])
         spread = np.isin(labels, keep[keep > 0]) & cells
         return spread[over.i0 - box.i0:over.i1 - box.i0, over.j0 - box.j0:over.j1 - box.j0]
+
+    def _press_ground(self, region: tuple[Box, np.ndarray], at: tuple[float, float], radius: float,
+                      over: Box) -> np.ndarray:
+        """Bool over ``over``: the cells of ``region`` (its box and cells, :meth:`Regions.mask`)
+        within ``radius`` (m) of ``at`` (m) that are the ground a press there lies on, the
+        ground a press that does not read lethal speaks for: joined to it (8-connected),
+        inside that disk, through cells whose square of 2 * :data:`NECK_CELLS` + 1 cells lies
+        in the region within the disk (holes of one cell closed), with the cells of the
+        square of 2 * :data:`NECK_RIM_CELLS` + 1 cells round them. Where no cell's square
+        lies in the disk's part of the region, every cell joined to the press through it."""
+        geo = self.geometry
+        out = np.zeros(over.shape, dtype=bool)
+        rbox, cells = region
+        ci, cj = (int(v) for v in geo.world_to_cell(np.array([[at[0], at[1]]], dtype=np.float64))[0])
+        n = int(math.ceil(radius / geo.resolution)) + 1
+        disk_box = Box(ci - n, ci + n + 1, cj - n, cj + n + 1).intersect(rbox)
+        if disk_box.empty:
+            return out
+        disk = cells[disk_box.i0 - rbox.i0:disk_box.i1 - rbox.i0, disk_box.j0 - rbox.j0:disk_box.j1 - rbox.j0]
+        disk = disk & self._within_coverage(disk_box, at, radius)
+        if not disk.any():
+            return out
+        # square filters: the binary erosions and dilations, a tenth of their cost
+        closed = disk | ndimage.minimum_filter(ndimage.maximum_filter(disk, size=3, mode="constant"), size=3,
+                                               mode="constant", cval=True)
+        wide = ndimage.minimum_filter(closed, size=2 * NECK_CELLS + 1, mode="constant", cval=False)
+        labels, _ = ndimage.label(wide if wide.any() else closed, structure=np.ones((3, 3), dtype=bool))
+        # the press's ground: the wide part nearest the press's cell (its own, when it lies on it)
+        pi = min(max(ci - disk_box.i0, 0), disk.shape[0] - 1)
+        pj = min(max(cj - disk_box.j0, 0), disk.shape[1] - 1)
+        label = labels[pi, pj]
+        if label == 0:
+            _, (ni, nj) = ndimage.distance_transform_edt(labels == 0, return_indices=True)
+            label = labels[ni[pi, pj], nj[pi, pj]]
+        ground = disk & ndimage.maximum_filter(labels == label, size=2 * NECK_RIM_CELLS + 1, mode="constant")
+        both = disk_box.intersect(over)
+        if not both.empty:
+            out[both.i0 - over.i0:both.i1 - over.i0, both.j0 - over.j0:both.j1 - over.j0] = \
+                ground[both.i0 - disk_box.i0:both.i1 - disk_box.i0, both.j0 - disk_box.j0:both.j1 - disk_box.j0]
+        return out
 
     def _lethal(self, c: float) -> bool:
         """Whether a press reading C makes its ground lethal (1 - C at or below ``lethal_below``)."""
@@ -539,6 +584,8 @@ class TerrainMapper:
             depths = self._press_depths(region_id, probes)
             reach = self._reach(probes, len(probes) - 1, depths)
             near = cells & self._within_coverage(box, at, reach)
+            if not self._lethal(c):  # believing a lethal reading costs a detour, never a fall
+                near &= self._press_ground((box, cells), at, reach, box)
             press_cells(coll, cvar, near, c)
             # with a reading in doubt in the region its cells are worked out afresh from all
             # the presses after set_probe below (doubt, until confirmed, reads as lethal)

@@ -107,15 +107,36 @@ def test_ground_found_blind_is_not_relief():
     assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is None
 
 
-def test_relief_the_box_already_covers_is_excepted():
-    """Relief 0.45 m behind the base lies in the box as it stands: a turn that sweeps no new
-    relief cell is allowed (refusing it would freeze the robot where the map changed beside
-    it), and one that sweeps another relief cell is not."""
+def test_a_step_may_leave_relief_the_box_covers_but_not_push_on_into_it():
+    """Relief 0.45 m behind the base, on its centre line, lies in the box as it stands (the map
+    can find it there after the robot came): its centre is 0.05 m inside the box's rear edge
+    (0.5 m back). A step forward, 0.08 m, leaves it (0.03 m outside the edge): allowed, so the
+    robot is not frozen there. Backing 0.08 m brings it 0.13 m inside: refused. Turning on the
+    spot drags the rear across it: 0.3 rad on, its centre lies 0.067 m from the nearest edge
+    (0.45 - |0.05 - 0.45 cos 0.3| = 0.070 from the rear, 0.2 - 0.45 sin 0.3 = 0.067 from the
+    side), deeper than 0.05: refused either way."""
     s = _services(relief_cell=(11, 20))
-    assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is None
-    s.mapper.map["traversability"][20, 30] = 0.0
-    s.maps.invalidate()
+    assert s.safety.body_problem(BASE, 0.4, 0.0, 0.2) is None
+    assert s.safety.body_problem(BASE, -0.4, 0.0, 0.2) is not None
     assert s.safety.body_problem(BASE, 0.0, -0.8, 2.0) is not None
+    assert s.safety.body_problem(BASE, 0.0, 0.8, 2.0) is not None
+    # walking on while turning carries the rear off it faster than the turn drags it: halfway
+    # (0.04 m on, 0.08 rad round) its centre lies 0.012 m inside the rear edge, at the end
+    # (0.08 m, 0.16 rad) 0.024 m outside; and the guard, asked to back and turn, holds still
+    assert s.safety.body_problem(BASE, 0.4, 0.8, 0.2) is None
+    assert s.safety.guard(BASE, -0.4, 0.8, 0.2)[:2] == (0.0, 0.0)
+
+
+def test_a_turn_that_swings_the_side_on_into_a_block_it_touches_is_refused():
+    """A block's edge cell on the box's left side, 0.3 m ahead of the base and 0.2 m to its
+    left: its centre on the box's side edge (depth 0), inside the box grown by half a cell.
+    Turning left 0.08 rad (the first of the step's two sweep tests) swings the side on into it:
+    the centre then lies 0.2 - (0.2 cos 0.08 - 0.3 sin 0.08) = 0.025 m inside. Turning right
+    takes the side away (0.023 m outside)."""
+    s = _services(relief_cell=(26, 24))  # centre (1.325, 1.225): 0.3 m ahead, 0.2 m left of BASE
+    assert s.safety.safety_layer()[26, 24] & RELIEF
+    assert s.safety.body_problem(BASE, 0.0, 0.8, 0.2) is not None
+    assert s.safety.body_problem(BASE, 0.0, -0.8, 0.2) is None
 
 
 def test_lethal_ground_at_vegetations_fringe_is_not_relief():

@@ -203,6 +203,58 @@ def test_a_press_speaks_for_the_cells_within_coverage_of_it():
     assert np.isfinite(coll).all()  # every cell of the strip is now within 2 m of a press
 
 
+def _two_patches_and_a_thread(thread_and_b: bool = True):
+    """A 6 m x 2 m grid of 0.05 m cells (120 x 40), every cell sure of plants: patch A (x 0-2 m,
+    cells i 0-39), and with ``thread_and_b`` a one-cell thread of stray cells (i 40-53 at j 20,
+    x 2.0-2.7 m) joining it to patch B (x 2.7-6 m, i 54-119): one region."""
+    from terraprobe.terrain.config import MapperConfig
+
+    mapper = TerrainMapper(GridGeometry((0.0, 0.0), 0.05, (120, 40)), MapperConfig(probe_coverage=2.0))
+    mapper.map["semantic/plants"][...] = 1.0
+    codes = np.zeros((120, 40), np.int8)
+    codes[:40] = 1
+    if thread_and_b:
+        codes[40:54, 20] = 1
+        codes[54:] = 1
+    mapper.relabel(codes, Box(0, 120, 0, 40))
+    return mapper, codes
+
+
+@pytest.mark.parametrize("b_seen_first", [True, False])
+def test_a_firm_press_does_not_speak_across_a_thin_thread_into_another_patch(b_seen_first):
+    """A press reading C = 0 at (1, 1) m, 1 m inside patch A: its 2 m reach spans A and, on the
+    centre line, B up to x = 2.975 m (cell 59) and the thread. It speaks for A's cells whose
+    7-cell square lies in A (i and j 3-36) and the cells within 5 of them along each axis: all
+    of A, corners included, and the thread's first two cells (i 40, 41); not for the rest of the
+    thread nor for B, whether B was in the region when it pressed (apply_probe) or joined after
+    (the region's growth seeds new cells)."""
+    mapper, codes = _two_patches_and_a_thread(thread_and_b=b_seen_first)
+    (rid,) = mapper.regions.ids()
+    mapper.apply_probe(rid, 0.0, at=(1.0, 1.0))
+    if not b_seen_first:
+        codes[40:54, 20] = 1
+        codes[54:] = 1
+        mapper.relabel(codes, Box(0, 120, 0, 40))
+        assert mapper.regions.ids() == [rid]
+    coll = mapper.map["collapsibility"]
+    assert (coll[:40] == 0.0).all()  # all of A: the farthest cell, (39, 39), lies 1.38 m off
+    assert (coll[40:42, 20] == 0.0).all() and np.isnan(coll[42:54, 20]).all()  # the thread
+    assert np.isnan(coll[54:60, 20]).all()  # B's near edge, within 2 m of the press
+    assert mapper.costmap(0.0).questionable[54:60, 20].all()
+    # a press on B itself speaks for B
+    mapper.apply_probe(rid, 0.0, at=(4.0, 1.0))
+    assert (coll[54:100, 20] == 0.0).all()
+
+
+def test_a_lethal_press_still_speaks_across_the_thread():
+    """Believing a lethal reading costs a detour, never a fall: C = 1 at (1, 1) m speaks for
+    its whole 2 m reach, B's near edge included."""
+    mapper, _ = _two_patches_and_a_thread()
+    (rid,) = mapper.regions.ids()
+    mapper.apply_probe(rid, 1.0, at=(1.0, 1.0))
+    assert mapper.map["collapsibility"][59, 20] == 1.0
+
+
 def test_without_coverage_a_press_speaks_for_the_whole_region():
     mapper, codes = _band_mapper(None)
     (rid,) = mapper.regions.ids()
