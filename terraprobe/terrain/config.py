@@ -62,9 +62,11 @@ SPREAD_RIM_CELLS: int = 2
 NECK_CELLS: int = 3
 
 #: Cells (along each axis: a square of 2 * NECK_RIM_CELLS + 1) round the ground a press lies
-#: on that it speaks for too: its patch's edge and corners, which lie NECK_CELLS from that
-#: ground, and a fringe of stray cells 0.1 m beyond.
-NECK_RIM_CELLS: int = 5
+#: on that it speaks for too: NECK_CELLS out to its patch's edge and corners, and
+#: 2 * ``regions.GAP_CELLS`` (0.2 m) beyond, the specks the cluster tolerance joins to the
+#: patch. Left unprobed, one such cell 0.15 m off a grass patch's edge stopped the approach to
+#: the next press, and the robot gave the grass up (soft-but-walkable, learned, seed 2).
+NECK_RIM_CELLS: int = 7
 
 
 @dataclass(frozen=True)

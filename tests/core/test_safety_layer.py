@@ -199,8 +199,8 @@ def test_an_avoided_speck_merging_into_a_probed_region_stays_a_speck(services):
     assert (layer[10:12, 30:32] == AVOIDED).all()  # the cells given up on stay given up on
     assert layer[20, 15] == 0 and layer[11, 20] == 0  # the bush, and the strip where it leaves it, carry its probe
     # the strip is two cells wide, other ground than the bush: the press speaks for the bush's
-    # cells whose 7-cell square lies in it (j 13-16) and 5 cells round them (to j 21)
-    assert layer[11, 25] == UNPROBED
+    # cells whose 7-cell square lies in it (j 13-16) and 7 cells round them (to j 23)
+    assert layer[11, 23] == 0 and layer[11, 24] == UNPROBED
     assert services.safety.footprint_problem(centre(20, 15)) is None
     assert services.safety.footprint_problem(centre(11, 36)) == f"avoided region {bush} (could not be probed)"
     cm = services.maps.costmap()

@@ -224,9 +224,9 @@ def _two_patches_and_a_thread(thread_and_b: bool = True):
 def test_a_firm_press_does_not_speak_across_a_thin_thread_into_another_patch(b_seen_first):
     """A press reading C = 0 at (1, 1) m, 1 m inside patch A: its 2 m reach spans A and, on the
     centre line, B up to x = 2.975 m (cell 59) and the thread. It speaks for A's cells whose
-    7-cell square lies in A (i and j 3-36) and the cells within 5 of them along each axis: all
-    of A, corners included, and the thread's first two cells (i 40, 41); not for the rest of the
-    thread nor for B, whether B was in the region when it pressed (apply_probe) or joined after
+    7-cell square lies in A (i and j 3-36) and the cells within 7 of them along each axis: all
+    of A, corners included, and the thread's first four cells (i 40-43, the specks the cluster
+    tolerance joins to A); not for the rest of the thread nor for B, whether B was in the region when it pressed (apply_probe) or joined after
     (the region's growth seeds new cells)."""
     mapper, codes = _two_patches_and_a_thread(thread_and_b=b_seen_first)
     (rid,) = mapper.regions.ids()
@@ -238,7 +238,7 @@ def test_a_firm_press_does_not_speak_across_a_thin_thread_into_another_patch(b_s
         assert mapper.regions.ids() == [rid]
     coll = mapper.map["collapsibility"]
     assert (coll[:40] == 0.0).all()  # all of A: the farthest cell, (39, 39), lies 1.38 m off
-    assert (coll[40:42, 20] == 0.0).all() and np.isnan(coll[42:54, 20]).all()  # the thread
+    assert (coll[40:44, 20] == 0.0).all() and np.isnan(coll[44:54, 20]).all()  # the thread
     assert np.isnan(coll[54:60, 20]).all()  # B's near edge, within 2 m of the press
     assert mapper.costmap(0.0).questionable[54:60, 20].all()
     # a press on B itself speaks for B
