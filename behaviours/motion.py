@@ -29,6 +29,12 @@ def step_poses(pose, forward: float, yaw_rate: float, dt: float) -> np.ndarray:
 #: brings into the footprint a row of cells the predicted one did not hold.
 STEP_SCATTER = np.array([[0.0, 0.0], [0.02, 0.0], [-0.02, 0.0], [0.0, 0.02], [0.0, -0.02]])
 
+#: m: the pure-pursuit lookahead tried when the path ahead is safe but the step toward the
+#: usual carrot is not: where the path bends round lethal ground close by (leaving a margin it
+#: stood in, round a speck), a 0.5 m carrot cuts the bend across that ground (the matrix's
+#: ``hidden-pit``, ``learned``, seed 1: held 45 s, then ``stuck``). Back-up's lookahead.
+CLOSE_LOOKAHEAD_M = 0.15
+
 
 def scattered(points: np.ndarray) -> np.ndarray:
     """(N, 2) step positions (m) -> (5 N, 2): each with its :data:`STEP_SCATTER` neighbours."""
@@ -78,9 +84,15 @@ class PathDriver:
                                  services.mapper.map.geometry.resolution * 2)
             # the step itself, not only the path: where this command takes the base in one tick
             # (half and whole), tested first; a robot beside its path steps off the checked line
-            step = step_poses(state.pose, forward, yaw_rate, dt)
-            ahead = np.vstack([scattered(step), ahead])
-            found = safety.path_problem(ahead)
+            stepped = scattered(step_poses(state.pose, forward, yaw_rate, dt))
+            found = safety.path_problem(np.vstack([stepped, ahead]))
+            if found is not None and found[0] < len(stepped) and safety.path_problem(ahead) is None:
+                # the path is safe, the step cutting its bend is not: follow the path closely
+                forward, yaw_rate = pursuit_command(state.pose, points, min(services.mission.robot.speed, limits.forward),
+                                                    CLOSE_LOOKAHEAD_M, max_yaw_rate=limits.yaw_rate)
+                stepped = scattered(step_poses(state.pose, forward, yaw_rate, dt))
+                found = safety.path_problem(np.vstack([stepped, ahead])) if forward > 0 else None
+            ahead = np.vstack([stepped, ahead])
             if found is not None:
                 k, problem = found
                 point = ahead[k]
