@@ -60,6 +60,10 @@ class PathDriver:
         self._memo = InputsMemo()  # ((forward, yaw rate), status, message, hazard)
         #: What stopped the last step (None: it went on).
         self.hazard: Hazard | None = None
+        #: Following a bend with :data:`CLOSE_LOOKAHEAD_M` (set when the usual carrot's step
+        #: was unsafe on a safe path; kept until that step is safe again, so the two carrots
+        #: cannot turn the robot back and forth).
+        self._close = False
 
     def step(self, points: np.ndarray) -> tuple[Status, str]:
         """RUNNING while moving or turning, FAILURE (with the reason) when it had to stop."""
@@ -75,22 +79,31 @@ class PathDriver:
         services = self.behaviour.services
         params = self.params
         limits = services.rig.speed_limits
-        forward, yaw_rate = pursuit_command(state.pose, points, min(services.mission.robot.speed, limits.forward),
-                                            params.lookahead, max_yaw_rate=limits.yaw_rate)
+        speed = min(services.mission.robot.speed, limits.forward)
         dt = services.mission.limits.period
         safety = services.safety
+
+        def pursue(lookahead: float) -> tuple[float, float, np.ndarray]:
+            forward, yaw_rate = pursuit_command(state.pose, points, speed, lookahead, max_yaw_rate=limits.yaw_rate)
+            # the step itself, not only the path: where this command takes the base in one tick
+            # (half and whole); a robot beside its path steps off the checked line
+            return forward, yaw_rate, scattered(step_poses(state.pose, forward, yaw_rate, dt))
+
+        forward, yaw_rate, stepped = pursue(params.lookahead)
+        if self._close:  # following a bend closely: until the usual carrot's step is safe again
+            if forward > 0 and safety.path_problem(stepped) is None:
+                self._close = False
+            else:
+                forward, yaw_rate, stepped = pursue(CLOSE_LOOKAHEAD_M)
         if forward > 0:
             ahead = points_ahead(points, state.pose.xy, params.check_distance,
                                  services.mapper.map.geometry.resolution * 2)
-            # the step itself, not only the path: where this command takes the base in one tick
-            # (half and whole), tested first; a robot beside its path steps off the checked line
-            stepped = scattered(step_poses(state.pose, forward, yaw_rate, dt))
             found = safety.path_problem(np.vstack([stepped, ahead]))
-            if found is not None and found[0] < len(stepped) and safety.path_problem(ahead) is None:
+            if (found is not None and found[0] < len(stepped) and not self._close
+                    and safety.path_problem(ahead) is None):
                 # the path is safe, the step cutting its bend is not: follow the path closely
-                forward, yaw_rate = pursuit_command(state.pose, points, min(services.mission.robot.speed, limits.forward),
-                                                    CLOSE_LOOKAHEAD_M, max_yaw_rate=limits.yaw_rate)
-                stepped = scattered(step_poses(state.pose, forward, yaw_rate, dt))
+                self._close = True
+                forward, yaw_rate, stepped = pursue(CLOSE_LOOKAHEAD_M)
                 found = safety.path_problem(np.vstack([stepped, ahead])) if forward > 0 else None
             ahead = np.vstack([stepped, ahead])
             if found is not None:
