@@ -334,7 +334,8 @@ class TerrainMapper:
         of them if ``overwrite``): the region's fused result where a press spoke for the whole
         region (or ``probe_coverage`` is None); else, per cell, the worst (highest) C of the
         presses within reach of it (:meth:`_reach`; an unconfirmed reading in doubt,
-        :meth:`_doubtful`, counts as lethal, 1 - ``lethal_below``); where none is, the worst press that made its
+        :meth:`_doubtful`, counts as lethal, 1 - ``lethal_below``, except on the ground a
+        confirmed press that agrees with it speaks for); where none is, the worst press that made its
         ground lethal (1 - C at or below ``lethal_below``: believing it costs a detour, never a
         fall), as the paper gives a press the whole region; and nothing where there is neither
         (a region is judged walkable only where a press says so)."""
@@ -350,15 +351,26 @@ class TerrainMapper:
         depths = (self._press_depths(r.id, r.probes) if not all(self._lethal(p[2]) for p in r.probes)
                   else [0.0] * (len(r.probes) + 1))
         region = None  # the region's box and cells, once a press needs them
+        reaches = [self._reach(r.probes, k, depths) for k in range(len(r.probes))]
+        coverage = float(self.config.probe_coverage)
+        doubt = [self._doubtful(c, depths[k], depths[-1]) and reaches[k] < coverage for k, (_, _, c) in enumerate(r.probes)]
+        nears = []
         for k, (x, y, c) in enumerate(r.probes):
-            reach = self._reach(r.probes, k, depths)
-            near = target & self._within_coverage(box, (x, y), reach)
+            near = target & self._within_coverage(box, (x, y), reaches[k])
             if near.any() and not self._lethal(c):
                 if region is None:
                     region = self.regions.mask(r.id)
-                near &= self._press_ground(region, (x, y), reach, box)
-            if self._doubtful(c, depths[k], depths[-1]) and reach < float(self.config.probe_coverage):
-                c = max(c, 1.0 - self.config.lethal_below)  # doubt is not walkable: lethal until confirmed
+                near &= self._press_ground(region, (x, y), reaches[k], box)
+            nears.append(near)
+        for k, (x, y, c) in enumerate(r.probes):
+            near = nears[k]
+            if doubt[k]:
+                # doubt is not walkable: lethal until confirmed; but not where a confirmed press
+                # that agrees with it speaks (the same ground, measured again)
+                for j, (_, _, other) in enumerate(r.probes):
+                    if not doubt[j] and not self._lethal(other) and abs(other - c) <= PROBES_AGREE:
+                        near = near & ~nears[j]
+                c = max(c, 1.0 - self.config.lethal_below)
             worst[near] = np.fmax(worst[near], c)
         lethal = [(x, y, c) for x, y, c in r.probes if self._lethal(c)]
         if lethal:

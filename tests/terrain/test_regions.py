@@ -336,6 +336,27 @@ def test_an_intermediate_reading_is_doubt_until_a_second_press_agrees():
     assert mapper.map["collapsibility"][30, 9] == pytest.approx(0.5)
 
 
+def test_doubt_does_not_turn_lethal_the_ground_an_agreeing_confirmed_press_speaks_for():
+    """Presses at (0.5, 0.5) and (1.5, 0.5) read 0.5 and 0.6: they agree and lie 0.5 m deep in
+    the 1 m strip, so they confirm each other, each for 2 m. A third, at (3.6, 0.5), reads 0.45:
+    2.1 m from the nearest, beyond its coverage, so alone it is doubt, lethal (0.8) within
+    0.5 m. Where the second press speaks (x up to 3.5 m on the centre line) the ground keeps
+    its 0.6: the doubt agrees with it, the same ground measured again (the robot stood there to
+    press, and the doubt would have turned its stand lethal under it); beyond, 0.8."""
+    mapper, codes = _band_mapper(2.0)
+    codes[60:] = 1
+    mapper.relabel(codes, Box(0, 120, 0, 20))
+    (rid,) = mapper.regions.ids()
+    coll = mapper.map["collapsibility"]
+    mapper.apply_probe(rid, 0.5, at=(0.5, 0.5))
+    mapper.apply_probe(rid, 0.6, at=(1.5, 0.5))
+    assert coll[30, 9] == pytest.approx(0.6)  # (1.525, 0.475): both reach it, the worse
+    mapper.apply_probe(rid, 0.45, at=(3.6, 0.5))
+    assert coll[66, 9] == pytest.approx(0.6)  # (3.325, 0.475): 1.83 m from the second, 0.28 from the third
+    assert coll[76, 9] == pytest.approx(0.8)  # (3.825, 0.475): 2.33 m from the second, 0.23 from the third
+    assert np.isnan(coll[84, 9])  # (4.225, 0.475): 0.63 m from the third, beyond every reach
+
+
 def test_agreeing_presses_at_the_edge_confirm_nothing_until_one_lies_deep():
     """Two presses 0.15 m inside the strip's edge (cell j = 2: its centre 3 cells from the
     outside cell j = -1) read 0.5 and 0.55: they agree, but both lie shallower than
