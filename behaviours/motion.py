@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -46,6 +47,9 @@ class FollowParams(BaseModel):
     lookahead: float = Field(0.5, gt=0, le=5)  # m, pure-pursuit lookahead
     check_distance: float = Field(0.6, ge=0, le=5)  # m of path ahead the footprint must be safe on
     trust_vision: bool = False  # True: questionable ground is entered unprobed (no probing)
+    #: m: the lookahead tried where the path is safe but the step toward the usual carrot is
+    #: not (:data:`CLOSE_LOOKAHEAD_M`); null: none (the robot stops before that step)
+    close_lookahead: Annotated[float, Field(gt=0, le=5)] | None = CLOSE_LOOKAHEAD_M
 
 
 class PathDriver:
@@ -94,16 +98,16 @@ class PathDriver:
             if forward > 0 and safety.path_problem(stepped) is None:
                 self._close = False
             else:
-                forward, yaw_rate, stepped = pursue(CLOSE_LOOKAHEAD_M)
+                forward, yaw_rate, stepped = pursue(params.close_lookahead)
         if forward > 0:
             ahead = points_ahead(points, state.pose.xy, params.check_distance,
                                  services.mapper.map.geometry.resolution * 2)
             found = safety.path_problem(np.vstack([stepped, ahead]))
             if (found is not None and found[0] < len(stepped) and not self._close
-                    and safety.path_problem(ahead) is None):
+                    and params.close_lookahead is not None and safety.path_problem(ahead) is None):
                 # the path is safe, the step cutting its bend is not: follow the path closely
                 self._close = True
-                forward, yaw_rate, stepped = pursue(CLOSE_LOOKAHEAD_M)
+                forward, yaw_rate, stepped = pursue(params.close_lookahead)
                 found = safety.path_problem(np.vstack([stepped, ahead])) if forward > 0 else None
             ahead = np.vstack([stepped, ahead])
             if found is not None:
@@ -163,6 +167,7 @@ class ApproachParams(BaseModel):
     facing: float = Field(0.35, gt=0, le=3.2)  # rad, bearing to the probe point to call it faced
     lookahead: float = Field(0.4, gt=0, le=5)
     check_distance: float = Field(0.5, ge=0, le=5)
+    close_lookahead: Annotated[float, Field(gt=0, le=5)] | None = CLOSE_LOOKAHEAD_M  # as follow-path's
 
 
 AT_STAND = 0.02  # m: this close to the end of its path the robot has arrived (probe planners keep 0.03 m margins)
@@ -181,7 +186,8 @@ class Approach(MissionBehaviour):
 
     def __init__(self, name: str, params, context) -> None:
         super().__init__(name, params, context)
-        follow = FollowParams(lookahead=self.params.lookahead, check_distance=self.params.check_distance)
+        follow = FollowParams(lookahead=self.params.lookahead, check_distance=self.params.check_distance,
+                              close_lookahead=self.params.close_lookahead)
         self._driver = PathDriver(self, follow)
 
     def initialise(self) -> None:

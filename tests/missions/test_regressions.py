@@ -75,10 +75,36 @@ def _with_recoveries(n: int) -> str:
     return "tree=" + tree.replace('"no-progress"', '{"behaviour": "no-progress", "with": {"recoveries": %d}}' % n)
 
 
+def _without_close_following(tree: str | None = None) -> str:
+    """A ``tree=`` override: the default tree (or ``tree``, a ``tree=`` override) with
+    follow-path's ``close_lookahead`` off: the robot stops before a step that cuts its path's
+    bend round unsafe ground, as it did before that rule."""
+    import json
+
+    from terraprobe.behaviours.trees import default_tree
+
+    tree = tree[len("tree="):] if tree is not None else json.dumps(default_tree())
+    return "tree=" + tree.replace('"follow-path"', '{"behaviour": "follow-path", "with": {"close_lookahead": null}}')
+
+
+def test_a_robot_beside_unseen_ground_follows_its_path_round_it(mission_runs):
+    """The path bends round ground the camera never saw, 0.4 m off: the step toward the 0.5 m
+    carrot would cut the bend over it, so the robot follows the path closely
+    (``close_lookahead``) and walks round without stalling."""
+    run = mission_runs(str(HERE / "unseen-beside-the-feet.yaml"))
+    report = run.report
+    assert report["outcome"] == "reached", report["reason"]
+    assert report["falls"] == [] and report["safety_violations"] == []
+    assert not any(e.startswith("no progress: ") for _, e in report["events"])
+    assert unmet_expectations(run.mission, report) == []
+
+
 def test_a_robot_stalled_beside_unseen_ground_backs_up_and_goes_on(mission_runs):
     """Before the progress checker this mission stood 0.4 m from ground its camera never saw
-    until the 120 s limit (``timeout``); now it backs up, sees it, and walks round."""
-    run = mission_runs(str(HERE / "unseen-beside-the-feet.yaml"))
+    until the 120 s limit (``timeout``); now it backs up, sees it, and walks round. (With
+    follow-path's close lookahead it does not stall there at all: it is turned off here, so the
+    stall and the recovery are what is tested.)"""
+    run = mission_runs(str(HERE / "unseen-beside-the-feet.yaml"), _without_close_following())
     report = run.report
     assert report["outcome"] == "reached", report["reason"]
     assert report["falls"] == [] and "puddle" not in report["regions_entered"]
@@ -89,7 +115,7 @@ def test_a_robot_stalled_beside_unseen_ground_backs_up_and_goes_on(mission_runs)
 def test_with_no_recovery_a_stall_ends_stuck_with_its_reason(mission_runs):
     """The honest ending: the first stall, with no recovery allowed, ends ``stuck`` (15 s
     after the robot stopped making progress), not ``timeout`` at 120 s."""
-    run = mission_runs(str(HERE / "unseen-beside-the-feet.yaml"), _with_recoveries(0))
+    run = mission_runs(str(HERE / "unseen-beside-the-feet.yaml"), _without_close_following(_with_recoveries(0)))
     report = run.report
     assert report["outcome"] == "stuck"
     assert report["reason"].startswith("moved less than 0.5 m in 15 s at (")
