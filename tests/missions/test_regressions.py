@@ -65,26 +65,27 @@ def test_without_the_depth_rule_two_rim_presses_agree_and_the_robot_walks_in(mis
     assert len(readings) >= 2 and all(0.2 < c < 0.8 for c in readings)
 
 
-def _with_recoveries(n: int) -> str:
-    """A ``tree=`` override: the default tree with ``n`` recoveries at one place."""
-    import json
-
-    from terraprobe.behaviours.trees import default_tree
-
-    tree = json.dumps(default_tree())
-    return "tree=" + tree.replace('"no-progress"', '{"behaviour": "no-progress", "with": {"recoveries": %d}}' % n)
-
-
-def _without_close_following(tree: str | None = None) -> str:
-    """A ``tree=`` override: the default tree (or ``tree``, a ``tree=`` override) with
-    follow-path's ``close_lookahead`` off: the robot stops before a step that cuts its path's
-    bend round unsafe ground, as it did before that rule."""
+def _tree_with(behaviour: str, params: dict, tree: str | None = None) -> str:
+    """A ``tree=`` override: the default tree (or ``tree``, such an override) with its
+    ``behaviour`` node given ``params``."""
     import json
 
     from terraprobe.behaviours.trees import default_tree
 
     tree = tree[len("tree="):] if tree is not None else json.dumps(default_tree())
-    return "tree=" + tree.replace('"follow-path"', '{"behaviour": "follow-path", "with": {"close_lookahead": null}}')
+    return "tree=" + tree.replace(f'"{behaviour}"', json.dumps({"behaviour": behaviour, "with": params}))
+
+
+def _with_recoveries(n: int) -> str:
+    """A ``tree=`` override: the default tree with ``n`` recoveries at one place."""
+    return _tree_with("no-progress", {"recoveries": n})
+
+
+def _without_close_following(tree: str | None = None) -> str:
+    """A ``tree=`` override: the default tree (or ``tree``) with follow-path's
+    ``close_lookahead`` off: the robot stops before a step that cuts its path's bend round
+    unsafe ground, as it did before that rule."""
+    return _tree_with("follow-path", {"close_lookahead": None}, tree)
 
 
 def test_a_robot_beside_unseen_ground_follows_its_path_round_it(mission_runs):
