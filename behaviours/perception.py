@@ -15,7 +15,10 @@ from terraprobe.types import Segmentation
 class Perceive(MissionBehaviour):
     """Take the rig's newest RGB-D frame, segment it, integrate both into the terrain maps
     (SUCCESS). A frame already integrated (a camera slower than the tree, or one whose latency
-    hands the same capture to two ticks) is not integrated twice."""
+    hands the same capture to two ticks) is not integrated twice. A segmenter with a
+    ``rate_hz`` gets one frame in each ``1 / rate_hz`` s slot of the mission clock (the first
+    the camera delivers in it); the frames between are left out whole, never mapped without
+    their labels (a cell only ever counts as seen with its classes)."""
 
     writes = ("frame", "segmentation")
 
@@ -23,6 +26,14 @@ class Perceive(MissionBehaviour):
         super().__init__(name, params, context)
         self._last_stamp: float | None = None
         self._last_depth: np.ndarray | None = None
+        self._last_slot: int | None = None  # the segmenter's rate slot of the last frame taken
+
+    def _slot(self, stamp: float) -> int | None:
+        """The ``1 / rate_hz`` s slot the frame stamped ``stamp`` (s) falls in, or None when the
+        segmenter takes every frame. A stamp within 1 us below a slot's start counts in it (a
+        5 Hz camera's 0.6 s capture computed as 0.59999...)."""
+        rate = getattr(self.services.segmenter, "rate_hz", None)
+        return None if rate is None else int(np.floor(stamp * float(rate) + 1e-6))
 
     def _unusable(self, frame) -> str | None:
         """Why a new frame must not reach the maps, or None: stamped before the last one, no
@@ -47,6 +58,11 @@ class Perceive(MissionBehaviour):
             if frame.stamp == self._last_stamp:
                 self.feedback_message = f"no new frame since {frame.stamp:.2f} s"
                 return Status.SUCCESS
+            slot = self._slot(frame.stamp)
+            if slot is not None and slot == self._last_slot:
+                self.feedback_message = (f"frame at {frame.stamp:.2f} s left out: the segmenter runs at "
+                                         f"{services.segmenter.rate_hz:g} Hz")
+                return Status.SUCCESS
             problem = self._unusable(frame)
             if problem is not None:  # not integrated: the frame age grows, the runner stops the base
                 self._last_stamp = frame.stamp
@@ -68,6 +84,7 @@ class Perceive(MissionBehaviour):
         services.calls.timed(services.mapper.integrate, frame, seg)
         self._last_stamp = frame.stamp
         self._last_depth = frame.depth
+        self._last_slot = slot
         services.maps.last_frame_stamp = float(frame.stamp)
         services.maps.perception_problem = None
         services.safety.mark_stood_on()

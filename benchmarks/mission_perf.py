@@ -13,9 +13,9 @@ everything on (camera at 5 Hz rendered by the rig's camera processes, mapping, p
 probing, rerun recording) and the true labels (:data:`TRUE_LABELS`: the figure without the
 network's cost, comparable with earlier rounds), median of ``repeats`` runs (3);
 ``mission_rtf_learned`` the mission as it ships, with the learned segmenter
-(``plugins.segmenter.use=learned``); ``mission_rtf_learned_2hz`` the learned segmenter with the
-camera, and so the whole perception (segmenting and mapping each frame), at the paper's 2 Hz
-(:data:`LEARNED_2HZ`). The tick overheads, which leave perception out, run with the true labels too.
+(``plugins.segmenter.use=learned``), which segments, and so maps, at the paper's 2 Hz (its
+``rate_hz``) beside the 5 Hz camera and tree; ``mission_rtf_learned_5hz`` the same with every
+5 Hz frame segmented and mapped (:data:`LEARNED_5HZ`). The tick overheads, which leave perception out, run with the true labels too.
 """
 
 from __future__ import annotations
@@ -29,9 +29,10 @@ import py_trees
 
 #: The true labels in place of the segmenter the mission names (``terraprobe.testing.TRUE_LABELS``).
 TRUE_LABELS: tuple[str, ...] = ("plugins.segmenter.use=oracle",)
-#: The learned segmenter with the camera at the paper's 2 Hz: every frame is segmented and mapped,
-#: 2.5 tree ticks apart.
-LEARNED_2HZ: tuple[str, ...] = ("plugins.segmenter.use=learned", "plugins.rig.with.camera_hz=2")
+#: The learned segmenter as it ships (2 Hz).
+LEARNED: tuple[str, ...] = ("plugins.segmenter.use=learned",)
+#: The learned segmenter taking every frame of the 5 Hz camera.
+LEARNED_5HZ: tuple[str, ...] = (*LEARNED, "plugins.segmenter.with.rate_hz=null")
 
 
 def _runner(mission: str, out_dir: str | None, record: bool, overrides: tuple[str, ...] = ()):
@@ -94,14 +95,14 @@ def mission_rtf(overrides: tuple[str, ...] = ()) -> tuple[float, str]:
 
 def run(repeats: int = 3) -> dict[str, float | str]:
     runs = [tick_overheads_ms() for _ in range(max(1, repeats))]
-    rtfs, learned, slow, outcome, learned_outcome, slow_outcome = [], [], [], "", "", ""
+    rtfs, learned, every, outcome, learned_outcome, every_outcome = [], [], [], "", "", ""
     for _ in range(max(1, repeats)):  # alternating, so all see the same machine load
         rtf, outcome = mission_rtf(TRUE_LABELS)
         rtfs.append(rtf)
-        rtf, learned_outcome = mission_rtf(("plugins.segmenter.use=learned",))
+        rtf, learned_outcome = mission_rtf(LEARNED)
         learned.append(rtf)
-        rtf, slow_outcome = mission_rtf(LEARNED_2HZ)
-        slow.append(rtf)
+        rtf, every_outcome = mission_rtf(LEARNED_5HZ)
+        every.append(rtf)
     return {
         "tick_overhead_ms": round(float(np.median([r[0] for r in runs])), 4),
         "tick_overhead_live_ms": round(float(np.median([r[1] for r in runs])), 4),
@@ -109,8 +110,8 @@ def run(repeats: int = 3) -> dict[str, float | str]:
         "mission_outcome": outcome,
         "mission_rtf_learned": round(float(np.median(learned)), 2),
         "mission_outcome_learned": learned_outcome,
-        "mission_rtf_learned_2hz": round(float(np.median(slow)), 2),
-        "mission_outcome_learned_2hz": slow_outcome,
+        "mission_rtf_learned_5hz": round(float(np.median(every)), 2),
+        "mission_outcome_learned_5hz": every_outcome,
     }
 
 

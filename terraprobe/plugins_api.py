@@ -68,6 +68,10 @@ class Segmenter(ABC):
     :data:`terraprobe.types.SEMANTIC_CLASSES`."""
 
     classes: tuple[str, ...]
+    #: Hz: the most frames a second it is asked to segment (a network slower than the camera);
+    #: ``perceive`` segments and maps one frame in each ``1 / rate_hz`` s slot of the mission
+    #: clock and leaves the others out. ``None``: every frame the camera delivers.
+    rate_hz: float | None = None
 
     @abstractmethod
     def segment(self, frame: RGBDFrame) -> Segmentation:

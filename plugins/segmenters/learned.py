@@ -67,6 +67,9 @@ class LearnedParams(BaseModel):
     #: most of them and keeps most of the true plant pixels there. Fused frame after frame,
     #: those pixels would grow a halo of plant cells up to a metre round a bush. 0 marks none.
     min_confidence: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.95
+    #: Hz: frames segmented (and so mapped) a second, at most (:attr:`Segmenter.rate_hz`). The
+    #: paper runs its ResNet at 2 Hz beside a 5 Hz framework (Sec. 6); ``null``: every frame.
+    rate_hz: Annotated[float, Field(gt=0, le=60, allow_inf_nan=False)] | None = 2.0
 
 
 def first_argmax(scores: np.ndarray) -> np.ndarray:
@@ -120,6 +123,7 @@ class LearnedSegmenter(Segmenter):
         self._torch = torch
         self.params = as_params(LearnedParams, params)
         p = self.params
+        self.rate_hz = p.rate_hz
         if p.threads is not None:
             torch.set_num_threads(p.threads)
         path = _resolve(p.weights, context) if p.weights is not None else shipped_weights_path()
@@ -145,7 +149,9 @@ class LearnedSegmenter(Segmenter):
             ) from None
         if model.in_channels != len(inputs) or model.n_classes != len(self.model_classes):
             raise SegmenterError(self.name, "loading weights", f"{str(path)!r}: inputs/classes do not match the network's")
-        self._model = _net.fuse_bn(model).eval()
+        # channels-last: oneDNN's convolutions run about 1.7x faster on a (1, 6, 120, 160) input
+        # in that layout than in torch's default one on one CPU thread (same outputs to 1e-6)
+        self._model = _net.fuse_bn(model).eval().to(memory_format=torch.channels_last)
         size = p.size if p.size is not None else ckpt.get("size")
         self.size = (int(size[0]), int(size[1])) if size is not None else None
         self.classes = SEMANTIC_CLASSES
@@ -163,6 +169,7 @@ class LearnedSegmenter(Segmenter):
         if frame.depth is not None and np.shape(frame.depth) != (h, w):
             raise SegmenterError(self.name, "segment", f"depth shape {np.shape(frame.depth)} differs from the image {(h, w)}")
         x = torch.from_numpy(input_planes(frame, self.inputs, self.size, self._depth_scale))[None]
+        x = x.contiguous(memory_format=torch.channels_last)
         with torch.inference_mode():
             out = self._model(x)
             if out.shape[-2:] != (h, w):

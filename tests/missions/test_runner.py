@@ -121,6 +121,45 @@ def test_a_plugin_that_raises_aborts_the_mission_safely_and_is_named(tmp_path):
     assert saved["outcome"] == "aborted"
 
 
+def _stamp_keeper(rate_hz):
+    class StampKeeper:
+        """Labels nothing; keeps the stamps of the frames it is asked to segment."""
+
+        def __init__(self, params, context):
+            self.rate_hz = rate_hz
+            self.stamps: list[float] = []
+
+        def segment(self, frame):
+            from terraprobe.types import Segmentation
+
+            self.stamps.append(round(float(frame.stamp), 6))
+            return Segmentation(np.zeros(frame.depth.shape, np.uint8))
+
+    return StampKeeper
+
+
+@pytest.mark.parametrize("rate_hz, want", [
+    # the camera captures every 0.2 s and delivers 0.1 s later, the tree ticks every 0.2 s up to
+    # 3.8 s: with a rate, the first capture of each 0.5 s slot (2 a second); without, every one
+    (2.0, [0.0, 0.6, 1.0, 1.6, 2.0, 2.6, 3.0, 3.6]),
+    (None, [0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0, 3.2, 3.4, 3.6]),
+])
+def test_a_segmenter_with_a_rate_gets_one_frame_a_slot_and_only_those_are_mapped(tmp_path, rate_hz, want):
+    runner = _runner_with_plugin(tmp_path, "segmenter", "keeper", _stamp_keeper(rate_hz))
+    seg = runner.services.segmenter
+    try:
+        while runner.rig.state().stamp < 4.0 - 1e-9 and runner.outcome is None:
+            runner.tick()
+            # a frame left out never reaches the maps: the maps are only ever as new as the
+            # newest frame the segmenter labelled
+            if runner.services.maps.last_frame_stamp is not None:
+                assert round(runner.services.maps.last_frame_stamp, 6) == seg.stamps[-1]
+        assert runner.outcome is None and runner.perception_stops == []
+    finally:
+        runner.finish()
+    assert seg.stamps == want
+
+
 def test_cli_run_writes_report_picture_and_a_recording_rerun_can_read(tmp_path, capsys):
     from terraprobe.viz.rrd import entity_paths, verify
 

@@ -136,3 +136,33 @@ def test_labels_are_the_networks_arg_max():
     seg = LearnedSegmenter({"boundary_px": 0, "min_confidence": 0.0})
     idx = seg.logits(frame)[0].argmax(0).numpy()
     np.testing.assert_array_equal(seg.segment(frame).labels, seg._lut[idx])
+
+
+def test_the_fused_channels_last_network_gives_the_trained_networks_logits():
+    """The segmenter runs the network with its batch norms folded into the convolutions and in
+    the channels-last layout; both are speed-ups only: the logits are the trained network's, as
+    built from the weights file and run in torch's default layout."""
+    from terraprobe.plugins.segmenters import _net
+    from terraprobe.plugins.segmenters.features import input_planes
+    from terraprobe.plugins.segmenters.weights import load_weights
+
+    seg = LearnedSegmenter({"boundary_px": 0, "min_confidence": 0.0})
+    ckpt = load_weights(seg.weights_path, "learned")
+    trained = _net.build(ckpt["arch"], **ckpt["arch_kwargs"])
+    trained.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in ckpt["state_dict"].items()})
+    trained.eval()
+    frame = _frame()
+    x = torch.from_numpy(input_planes(frame, seg.inputs, seg.size, seg._depth_scale))[None]
+    assert x.is_contiguous()
+    with torch.inference_mode():
+        want = torch.nn.functional.interpolate(trained(x), size=(240, 320), mode="bilinear", align_corners=False)
+    got = seg.logits(frame)
+    assert got.shape == want.shape == (1, 3, 240, 320)
+    scale = float(want.abs().max())
+    assert scale > 1.0  # real logits, not zeros
+    np.testing.assert_allclose(got.numpy(), want.numpy(), atol=1e-4 * scale, rtol=0)
+    # the labels agree wherever the top two logits are not within that tolerance of a tie
+    top2 = np.sort(want[0].numpy(), axis=0)[-2:]
+    clear = (top2[1] - top2[0]) > 1e-3 * scale
+    assert clear.mean() > 0.99
+    np.testing.assert_array_equal(seg.segment(frame).labels[clear], seg._lut[want[0].argmax(0).numpy()][clear])
