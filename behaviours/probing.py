@@ -136,6 +136,7 @@ class EstimateCollapsibility(MissionBehaviour):
         force = verdict.force_n
         record = {
             "region": truth.patch if truth is not None else None,
+            "edge_m": truth.edge_m if truth is not None else None,
             "region_id": rid,
             "at": at,
             "force_n": round(force, 2) if math.isfinite(force) else None,

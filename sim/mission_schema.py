@@ -86,6 +86,26 @@ class Area(Strict):
             xj, yj = xi, yi
         return inside
 
+    def depth_inside(self, x: float, y: float) -> float:
+        """m from the point (x, y) (m) to the area's border: positive inside, 0 on it, the
+        distance negated outside."""
+        if self.box is not None:
+            x0, y0, x1, y1 = self.box
+            inner = min(x - x0, x1 - x, y - y0, y1 - y)
+            if inner >= 0:
+                return float(inner)
+            dx, dy = max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)
+            return -float(np.hypot(dx, dy))
+        if self.circle is not None:
+            cx, cy, r = self.circle
+            return float(r - np.hypot(x - cx, y - cy))
+        pts = np.asarray(self.polygon, dtype=float)
+        a, b = pts, np.roll(pts, -1, axis=0)
+        ab = b - a
+        t = np.clip(((x - a[:, 0]) * ab[:, 0] + (y - a[:, 1]) * ab[:, 1]) / np.maximum((ab ** 2).sum(1), 1e-300), 0, 1)
+        d = float(np.hypot(a[:, 0] + t * ab[:, 0] - x, a[:, 1] + t * ab[:, 1] - y).min())
+        return d if bool(self.contains(x, y)) else -d
+
 
 def _polygon_area(pts: np.ndarray) -> float:
     x, y = pts[:, 0], pts[:, 1]

@@ -104,7 +104,7 @@ class SimWorld:
     def ground_truth(self, x: float, y: float) -> GroundTruth:
         for patch in reversed(self.world.patches):
             if bool(patch.area.contains(x, y)):
-                return GroundTruth(patch.name, patch.cover, patch.ground)
+                return GroundTruth(patch.name, patch.cover, patch.ground, round(patch.area.depth_inside(x, y), 4))
         return GroundTruth(None, "none", self.world.ground)
 
     def class_lut(self) -> np.ndarray:

@@ -53,6 +53,9 @@ class GroundTruth:
     patch: str | None  # None: plain ground outside every patch
     cover: str  # none | plants | water
     ground: str  # hard | soft | collapsible | pit
+    #: m from the point to its patch's border (how deep inside it lies); None outside every
+    #: patch or when the rig does not know
+    edge_m: float | None = None
 
 
 #: s of mission time a velocity command holds when it names no deadline: two and a half ticks

@@ -95,6 +95,11 @@ def test_ground_truth(scene):
     assert (gt.patch, gt.cover, gt.ground) == ("bush", "plants", "hard")
     assert scene.ground_truth(2.0, -1.5).cover == "water"
     assert scene.ground_truth(0.0, 0.0).patch is None
+    # how deep inside its patch a point lies: the bush box's nearest side, the pond's rim
+    assert gt.edge_m == pytest.approx(0.7)  # x 2.0 is 0.8 from 1.2 and 1.0 from 3.0; y 1.5 is 0.7 and 1.0
+    assert scene.ground_truth(1.25, 2.0).edge_m == pytest.approx(0.05)
+    assert scene.ground_truth(2.3, -1.1).edge_m == pytest.approx(0.8 - 0.5)  # hypot(0.3, 0.4) = 0.5 from the centre
+    assert scene.ground_truth(0.0, 0.0).edge_m is None
 
 
 def test_ground_and_crust_under_plants_are_not_drawn_and_the_picture_is_the_same(monkeypatch):
