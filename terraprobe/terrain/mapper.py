@@ -352,8 +352,7 @@ class TerrainMapper:
                   else [0.0] * (len(r.probes) + 1))
         region = None  # the region's box and cells, once a press needs them
         reaches = [self._reach(r.probes, k, depths) for k in range(len(r.probes))]
-        coverage = float(self.config.probe_coverage)
-        doubt = [self._doubtful(c, depths[k], depths[-1]) and reaches[k] < coverage for k, (_, _, c) in enumerate(r.probes)]
+        doubt = self._awaiting(r.probes, depths, reaches)
         nears = []
         for k, (x, y, c) in enumerate(r.probes):
             near = target & self._within_coverage(box, (x, y), reaches[k])
@@ -521,10 +520,17 @@ class TerrainMapper:
                 or self.config.intermediate_coverage is None or all(self._lethal(p[2]) for p in probes)):
             return False
         depths = self._press_depths(region_id, probes, depth_of)
-        coverage = float(self.config.probe_coverage)
-        waiting = [k for k, p in enumerate(probes)
-                   if self._doubtful(p[2], depths[k], depths[-1]) and self._reach(probes, k, depths) < coverage]
+        waiting = [k for k, awaits in enumerate(self._awaiting(probes, depths)) if awaits]
         return bool(waiting) and not any(self._confirms(depths[k], depths) for k in waiting)
+
+    def _awaiting(self, probes: list, depths: list[float], reaches: list[float] | None = None) -> list[bool]:
+        """Per press of ``probes``: whether its reading is in doubt (:meth:`_doubtful`) and no
+        press has confirmed it yet (it speaks for less than ``probe_coverage``: ``reaches``, m,
+        from :meth:`_reach`, worked out when None)."""
+        coverage = float(self.config.probe_coverage)
+        if reaches is None:
+            reaches = [self._reach(probes, k, depths) for k in range(len(probes))]
+        return [self._doubtful(p[2], depths[k], depths[-1]) and reaches[k] < coverage for k, p in enumerate(probes)]
 
     def _within_coverage(self, box: Box, at: tuple[float, float], radius: float | None = None) -> np.ndarray:
         """Bool over ``box``: cell centres within ``radius`` (m; default ``probe_coverage``) of
