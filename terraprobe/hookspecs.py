@@ -27,7 +27,8 @@ Factory = Callable[..., Any]
 def terraprobe_segmenters() -> Mapping[str, Factory]:
     """Segmenters: ``factory(params, context)`` returns an object whose
     ``segment(frame: RGBDFrame) -> Segmentation`` labels every pixel with a class index; the
-    factory's ``classes`` (optional) are what a mission's class names are checked against."""
+    factory's ``classes`` (optional) are what a mission's class names are checked against; the
+    object's ``rate_hz`` (optional, Hz) caps the frames a second it is given, and so mapped."""
 
 
 @hookspec
