@@ -8,6 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from terraprobe.behaviours.base import InputsMemo, MissionBehaviour, Status
 from terraprobe.navigation import disk_offsets, points_ahead
 from terraprobe.calls import PluginCallError
+from terraprobe.plugins_api import rate_slot
 from terraprobe.safety import UNPROBED
 from terraprobe.types import Segmentation
 
@@ -27,13 +28,6 @@ class Perceive(MissionBehaviour):
         self._last_stamp: float | None = None
         self._last_depth: np.ndarray | None = None
         self._last_slot: int | None = None  # the segmenter's rate slot of the last frame taken
-
-    def _slot(self, stamp: float) -> int | None:
-        """The ``1 / rate_hz`` s slot the frame stamped ``stamp`` (s) falls in, or None when the
-        segmenter takes every frame. A stamp within 1 us below a slot's start counts in it (a
-        5 Hz camera's 0.6 s capture computed as 0.59999...)."""
-        rate = getattr(self.services.segmenter, "rate_hz", None)
-        return None if rate is None else int(np.floor(stamp * float(rate) + 1e-6))
 
     def _unusable(self, frame) -> str | None:
         """Why a new frame must not reach the maps, or None: stamped before the last one, no
@@ -58,7 +52,7 @@ class Perceive(MissionBehaviour):
             if frame.stamp == self._last_stamp:
                 self.feedback_message = f"no new frame since {frame.stamp:.2f} s"
                 return Status.SUCCESS
-            slot = self._slot(frame.stamp)
+            slot = rate_slot(services.segmenter, frame.stamp)
             if slot is not None and slot == self._last_slot:
                 self.feedback_message = (f"frame at {frame.stamp:.2f} s left out: the segmenter runs at "
                                          f"{services.segmenter.rate_hz:g} Hz")

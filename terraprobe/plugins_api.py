@@ -78,6 +78,15 @@ class Segmenter(ABC):
         """Return a label image of the frame's size (uint8 indices into ``self.classes``)."""
 
 
+def rate_slot(segmenter: Any, stamp: float) -> int | None:
+    """The ``1 / rate_hz`` s slot of the mission clock a frame stamped ``stamp`` (s) falls in
+    for ``segmenter`` (:attr:`Segmenter.rate_hz`), or None when it takes every frame: of the
+    frames in one slot, the first is segmented and mapped, the rest left out. A stamp within
+    1 us below a slot's start counts in it (a 5 Hz camera's 0.6 s capture computed as 0.59999...)."""
+    rate = getattr(segmenter, "rate_hz", None)
+    return None if rate is None else int(np.floor(float(stamp) * float(rate) + 1e-6))
+
+
 class PathPlanner(ABC):
     """Plans over a costmap; raises :class:`terraprobe.errors.NoPathError` when walled in."""
 

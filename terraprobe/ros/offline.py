@@ -20,6 +20,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from terraprobe.plugins_api import rate_slot
 from terraprobe.ros import messages as m
 from terraprobe.ros.tf import TfBuffer, TfError
 
@@ -160,7 +161,7 @@ def map_bag(bag: str | Path, out_dir: str | Path, *, topics: BagTopics = BagTopi
         mapper = mapper_for(mission_obj)
 
         pending: dict[int, _Pending] = {}
-        stats = {"frames": 0, "frames_without_pose": 0, "last_t": 0.0}
+        stats = {"frames": 0, "frames_without_pose": 0, "frames_left_out": 0, "last_t": 0.0, "last_slot": None}
         probes: list[dict[str, Any]] = []
         wanted = [by_topic[t] for t in (topics.rgb, topics.depth, topics.camera_info, topics.events) if t in by_topic]
         group_t, group_events = None, []
@@ -217,6 +218,10 @@ def _integrate(mapper: Any, segmenter: Any, tf: TfBuffer, topics: BagTopics, slo
     from terraprobe.types import Segmentation
 
     t = _stamp(slot.rgb)
+    rate = rate_slot(segmenter, t)  # a segmenter with a rate gets the frames Perceive gives it
+    if rate is not None and rate == stats["last_slot"]:
+        stats["frames_left_out"] += 1
+        return
     try:
         pose = tf.lookup(topics.map_frame, slot.rgb.header.frame_id, t)
     except (TfError, KeyError):
@@ -227,6 +232,7 @@ def _integrate(mapper: Any, segmenter: Any, tf: TfBuffer, topics: BagTopics, slo
     if not isinstance(seg, Segmentation) or seg.labels.shape != frame.depth.shape:
         raise OfflineMapError(f"the segmenter returned {type(seg).__name__} (expected a Segmentation of shape {frame.depth.shape})")
     mapper.integrate(frame, seg)
+    stats["last_slot"] = rate
     stats["frames"] += 1
     stats["last_t"] = max(stats["last_t"], t)
 
@@ -253,7 +259,8 @@ def _report(bag: Path, loaded: Any, mapper: Any, stats: dict, probes: list[dict]
                         "collapsibility": info.collapsibility})
     return {"bag": str(bag), "mission": loaded.mission.name, "settings_from": loaded.source,
             "segmenter": loaded.mission.plugins.segmenter.use, "frames": stats["frames"],
-            "frames_without_pose": stats["frames_without_pose"], "sim_time_s": round(stats["last_t"], 3),
+            "frames_without_pose": stats["frames_without_pose"], "frames_left_out": stats["frames_left_out"],
+            "sim_time_s": round(stats["last_t"], 3),
             "regions": regions, "probes": probes}
 
 

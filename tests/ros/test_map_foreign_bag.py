@@ -85,10 +85,10 @@ def foreign_bag(tmp_path_factory):
     return next(out.glob("*.mcap"))
 
 
-def _map(bag, out):
+def _map(bag, out, *extra):
     cmd = [sys.executable, "-m", "terraprobe.cli", "map", str(bag), "--out", str(out),
            "--rgb-topic", "/d435/color/image_raw", "--depth-topic", "/d435/aligned_depth_to_color/image_raw",
-           "--camera-info-topic", "/d435/color/camera_info"]
+           "--camera-info-topic", "/d435/color/camera_info", *extra]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
 
 
@@ -96,7 +96,7 @@ def test_maps_another_robots_bag(foreign_bag, tmp_path):
     result = _map(foreign_bag, tmp_path)
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "report.json").read_text())
-    assert report["frames"] == N_FRAMES and report["frames_without_pose"] == 0
+    assert report["frames"] == N_FRAMES and report["frames_without_pose"] == 0 and report["frames_left_out"] == 0
     assert report["segmenter"] == "hsv"  # the paper's defaults for a bag without a mission
     water = [r for r in report["regions"] if r["class"] == "water"]
     assert len(water) == 1, report["regions"]
@@ -127,6 +127,15 @@ def test_a_missing_topic_is_named(foreign_bag, tmp_path):
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 2
     assert "no topic /camera/color/image_raw" in result.stderr and "/d435/color/image_raw" in result.stderr
+
+
+def test_a_segmenter_with_a_rate_maps_the_frames_perceive_would_give_it(foreign_bag, tmp_path):
+    # frames every 0.5 s; learned at 1 Hz takes the first of each 1 s slot: 0, 1.0, ..., 4.0 s
+    pytest.importorskip("torch")
+    result = _map(foreign_bag, tmp_path, "--segmenter", "learned", "--set", "plugins.segmenter.with.rate_hz=1")
+    assert result.returncode == 0, result.stderr
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["frames"] == 5 and report["frames_left_out"] == 5 and report["frames_without_pose"] == 0
 
 
 def test_the_oracle_segmenter_is_refused(foreign_bag, tmp_path):
