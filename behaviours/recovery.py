@@ -70,6 +70,10 @@ class NoProgress(MissionBehaviour):
         return Status.SUCCESS
 
 
+#: m of straight backing a back-up may use where the body's sweep refuses the trail's turn: a
+#: body length and a half; the trail's last steps lie along the heading the robot walked in on.
+STRAIGHT_BACK_M = 1.0
+
 #: m: the unseen ground is turned to only when this near after backing up.
 FACE_WITHIN_M = 3.0
 
@@ -142,6 +146,7 @@ class BackUp(MissionBehaviour):
         self._since = services.now()
         self._budget = 3.0 * length / params.speed + 5.0
         self._backed = False
+        self._straight = 0.0  # m backed straight where a turn was refused (_straight_back)
         # standing on ground the map now holds lethal: the way out crosses such ground
         here = services.safety.trail[-1:] if len(services.safety.trail) else []
         self._backing_out = bool(len(here) and services.safety.lethal_under(np.asarray(here, dtype=float))[0])
@@ -180,14 +185,38 @@ class BackUp(MissionBehaviour):
                 return self.fail(f"backing up stopped: lethal ground behind ({remaining:.2f} m left)")
         # the rear swings as the robot turns: a turn that would sweep the body into relief is
         # left out (straight back along the heading it has), and a step that would is refused
-        backward, yaw_rate, body = services.safety.guard(pose, -forward, yaw_rate, services.mission.limits.period)
+        dt = services.mission.limits.period
+        backward, yaw_rate, body = services.safety.guard(pose, -forward, yaw_rate, dt)
         if body is not None and backward == 0.0:
-            services.rig.stop()
-            return self.fail(f"backing up stopped: {body} ({remaining:.2f} m left)")
+            backward = self._straight_back(pose, dt)
+            if backward == 0.0:
+                services.rig.stop()
+                return self.fail(f"backing up stopped: {body} ({remaining:.2f} m left)")
+            yaw_rate = 0.0
         services.rig.set_velocity(backward, yaw_rate)
         turning = "" if body is None else f" (not turning: {body})"
         self.feedback_message = f"backing up: {remaining:.2f} m to go{turning}"
         return Status.RUNNING
+
+    def _straight_back(self, pose: Pose2D, dt: float) -> float:
+        """Where the trail asks for a turn the body's sweep refuses (relief beside the robot):
+        the backwards speed (m/s, negative) that steps straight back instead, away along the
+        heading the robot walked in on, until the turn clears; 0 when that step is not safe
+        too (the body, or footprints on ground not known safe, :meth:`SafetyMonitor.path_problem`)
+        or :data:`STRAIGHT_BACK_M` of it is used up. The trail's last steps were walked in
+        along this heading (batch 60606, s002: a turn toward a bend of the trail, 0.45 m from
+        a block, was refused 0.11 m before the bend, and the back-up gave up)."""
+        services = self.services
+        speed = min(self.params.speed, services.rig.speed_limits.forward)
+        if self._straight + speed * dt > STRAIGHT_BACK_M + 1e-9:
+            return 0.0
+        step, _, body = services.safety.guard(pose, -speed, 0.0, dt)
+        if body is not None or step == 0.0:
+            return 0.0
+        if services.safety.path_problem(scattered(step_poses(pose, -speed, 0.0, dt))) is not None:
+            return 0.0
+        self._straight += speed * dt
+        return -speed
 
     def _leave_contact(self, pose: Pose2D, touching: np.ndarray, remaining: float) -> Status:
         """The footprint's rim on lethal ground (``touching``: flat cell indices): leave it

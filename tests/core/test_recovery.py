@@ -295,3 +295,47 @@ def test_a_way_back_of_a_few_centimetres_is_none():
     assert _tick(node, services, 0.0) == Status.FAILURE
     assert node.feedback_message == "no way back: 0.05 m of safe trail behind (at least 0.2 m)"
     assert rig.command in (None, (0.0, 0.0))
+
+
+def _walked_in_and_turned(services_trail_end=(1.0, -0.1)):
+    """Walked east along y = 0 to (1, 0) (0.05 m steps), turned to face -y and walked 0.1 m on:
+    the robot at (1, -0.1), yaw -pi/2, rear facing +y. The kit's body box (0.65 x 0.32 m, grown
+    by half a cell: 0.35 m ahead, 0.185 m aside) clears a relief cell centred at (1.225, -0.375)
+    standing: 0.275 m ahead, 0.225 m to its left. A tick's turn on the spot to the left (0.8 rad/s
+    for 0.2 s, 0.16 rad) brings the cell to 0.307 m ahead and 0.178 m aside: inside. From (1, 0)
+    the same turn leaves it 0.406 m ahead, outside, and the cell lies 0.437 m from the base,
+    beyond any corner's reach (0.362 m, and half a cell's diagonal, 0.035 m)."""
+    rig = _rig(services_trail_end, yaw=-np.pi / 2)
+    trail = [(0.05 * k, 0.0) for k in range(21)] + [(1.0, -0.05), (1.0, -0.1)]
+    services = _services(rig, trail)
+    _lethal(services, (1.23, -0.37))  # the cell (64, 32), centre (1.225, -0.375): lethal by geometry
+    return rig, services
+
+
+def test_where_the_trail_asks_for_a_turn_the_body_cannot_take_it_backs_straight_first():
+    """Pure pursuit for the rear aims 0.15 m down the trail, at (0.85, 0): 0.98 rad off the rear's
+    heading, a turn on the spot, which the relief refuses. It steps straight back instead, along
+    the heading it walked in on; from (1, 0) the turn clears and it turns as the trail asks."""
+    rig, services = _walked_in_and_turned()
+    assert services.safety.body_problem(rig.pose, 0.0, 0.8, 0.2) is not None  # the turn, refused
+    node = _back_up(services)
+    assert _tick(node, services, 0.0) == Status.RUNNING
+    assert rig.command == pytest.approx((-0.15, 0.0))
+    rig.place(1.0, 0.0, yaw=-np.pi / 2)
+    assert _tick(node, services, 0.8) == Status.RUNNING
+    # at the trail's bend: the rear (+y) to the west leg, a quarter turn counter-clockwise
+    assert rig.command == pytest.approx((0.0, 0.8))
+
+
+def test_the_straight_step_back_is_refused_onto_ground_not_known_safe():
+    """The same, with the ground 0.15 m or more north of the trail never seen: the straight step
+    (to y -0.085 at most) puts the footprint's 0.3 m rim over it, and the back-up stops as it
+    did before, with the body's reason."""
+    rig, services = _walked_in_and_turned()
+    i0 = services.mapper.geometry.world_to_cell(np.array([[0.0, 0.15]]))[0][1]
+    services.mapper.map["observed"][:, i0:] = False
+    services.maps.invalidate()
+    node = _back_up(services)
+    assert _tick(node, services, 0.0) == Status.FAILURE
+    assert node.feedback_message.startswith("backing up stopped: a turn on the spot would sweep the body over relief")
+    assert rig.command == (0.0, 0.0)
