@@ -13,7 +13,7 @@ from terraprobe.behaviours.planning import plan_leaving_lethal
 from terraprobe.calls import PluginCallError
 from terraprobe.errors import NoPathError
 from terraprobe.navigation import points_ahead, pursuit_command, turn_rate, wrap_angle
-from terraprobe.safety import TURN_DRIFT_M, Hazard, HazardKind, SafetyPolicy
+from terraprobe.safety import Hazard, HazardKind, SafetyPolicy
 
 
 def step_poses(pose, forward: float, yaw_rate: float, dt: float) -> np.ndarray:
@@ -124,10 +124,6 @@ class PathDriver:
                 return (0.0, yaw_rate), Status.FAILURE, message, problem
         guarded_forward, guarded_yaw, body = safety.guard(state.pose, forward, yaw_rate, dt)
         if body is not None:
-            if forward == 0.0 and body.kind in (HazardKind.LETHAL, HazardKind.AVOIDED):
-                away = self._step_away(state.pose, speed, dt)
-                if away is not None:
-                    return (away, 0.0), Status.RUNNING, f"v={away:.2f} m/s, stepping clear to turn: {body}", None
             if guarded_forward == 0.0:
                 return (0.0, 0.0), Status.FAILURE, f"stopped: {body}", body
             # only the turn sweeps the body into relief: the straight step, tested for the feet
@@ -137,27 +133,6 @@ class PathDriver:
             return ((guarded_forward, 0.0), Status.RUNNING,
                     f"v={guarded_forward:.2f} m/s, not turning yet: {body}", None)
         return (forward, yaw_rate), Status.RUNNING, f"v={forward:.2f} m/s w={yaw_rate:.2f} rad/s", None
-
-
-    def _step_away(self, pose, speed: float, dt: float) -> float | None:
-        """The straight step (m/s: forwards positive) that takes the base away from the lethal
-        ground a turn on the spot would drift its feet onto (:meth:`SafetyMonitor.guard`), so it
-        can turn on the next tick: backwards when that ground lies ahead of the base, forwards
-        when behind, at a third of ``speed`` (m/s); None when that step is not safe itself."""
-        safety = self.behaviour.services.safety
-        near = safety.lethal_cells(pose.xy, safety.footprint_radius + TURN_DRIFT_M)
-        if not len(near):
-            return None
-        geo = self.behaviour.services.maps.geometry
-        centre = geo.cell_to_world(np.column_stack(np.unravel_index(near, geo.shape))).mean(axis=0)
-        ahead = math.cos(pose.yaw) * (centre[0] - pose.x) + math.sin(pose.yaw) * (centre[1] - pose.y)
-        step = (-1.0 if ahead >= 0 else 1.0) * speed / 3.0
-        moved, _, body = safety.guard(pose, step, 0.0, dt)
-        if body is not None or moved == 0.0:
-            return None
-        if safety.path_problem(scattered(step_poses(pose, step, 0.0, dt))) is not None:
-            return None
-        return step
 
 
 class FollowPath(MissionBehaviour):

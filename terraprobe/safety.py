@@ -41,13 +41,6 @@ SWEEP_STEP_RAD = 0.1
 #: held to push the body on into relief (:meth:`SafetyMonitor.body_problem`): rounding only.
 DEEPER_M = 1e-4
 
-#: m kept clear of lethal ground beyond the footprint for a tick's turn on the spot
-#: (:meth:`SafetyMonitor.guard`): a trot turning on the spot shifts the base, and its feet with
-#: it, by about 0.7 cm a tick (7 cm over a 1.7 rad turn at 0.8 rad/s, generated scene seed 11235
-#: s001, where the footprint's rim came onto lethal ground 1.6 cm from it). Checked every tick,
-#: 2 cm stops the turn three ticks' drift before the feet arrive.
-TURN_DRIFT_M = 0.02
-
 #: Ground found blind is marked this far (m) beyond the footprint: the point the follower finds
 #: blocked wanders by a few centimetres from tick to tick, and so do the cells it is blocked by.
 BLIND_MARGIN = 0.05
@@ -331,10 +324,6 @@ class SafetyMonitor:
         only the turn brings the body against relief (``(forward, 0, hazard)``); else
         ``(0, 0, hazard)``. Every motion behaviour passes its command through here, so the body's
         box has one owner, the rig's footprint."""
-        if forward == 0.0 and yaw_rate != 0.0:
-            drift = self.turn_drift_problem(pose)
-            if drift is not None:
-                return 0.0, 0.0, drift
         problem = self.body_problem(pose, forward, yaw_rate, dt)
         if problem is None:
             return forward, yaw_rate, None
@@ -342,37 +331,16 @@ class SafetyMonitor:
             return forward, 0.0, problem
         return 0.0, 0.0, problem
 
-    def turn_drift_problem(self, pose: Pose2D) -> Hazard | None:
-        """Why a turn on the spot at ``pose`` would be unsafe for the feet, or None: lethal
-        ground or an avoided region within :data:`TURN_DRIFT_M` (m) beyond the footprint,
-        where the base's drift while it turns would put them. Unseen ground there is not
-        refused: the camera cannot see the ground round the feet, and turning is how it looks."""
-        radius = self.footprint_radius + TURN_DRIFT_M
-        flags = self.safety_layer()
-        geo = self.maps.geometry
-        cells = footprint_cells(geo, np.array([pose.x, pose.y], dtype=np.float64), radius)
-        hit = cells[(flags[cells[:, 0], cells[:, 1]] & (LETHAL | AVOIDED)) > 0]
-        if not len(hit):
-            return None
-        at = geo.cell_to_world(hit[:1])[0]
-        kind = HazardKind.LETHAL if flags[hit[0, 0], hit[0, 1]] & LETHAL else HazardKind.AVOIDED
-        hazard = Hazard(kind, f"a turn on the spot would drift the feet onto {kind.value} at ({at[0]:.2f}, {at[1]:.2f}), "
-                              f"within {TURN_DRIFT_M:g} m of the footprint")
-        self._note_refused(pose, hazard)
-        return hazard
-
     def footprint_problem(self, xy: np.ndarray, radius: float | None = None) -> Hazard | None:
         """Why the footprint (or the disk of ``radius`` m) at ``xy`` (m) would be unsafe, or None
         when it is safe (see :meth:`path_problem`)."""
         found = self.path_problem(np.asarray(xy, dtype=np.float64).reshape(1, 2), radius)
         return None if found is None else found[1]
 
-    def lethal_cells(self, xy: np.ndarray, radius: float | None = None) -> np.ndarray:
-        """Flat indices (sorted) of the lethal or avoided cells the footprint at ``xy`` (m) holds
-        (or the disk of ``radius`` m there)."""
+    def lethal_cells(self, xy: np.ndarray) -> np.ndarray:
+        """Flat indices (sorted) of the lethal or avoided cells the footprint at ``xy`` (m) holds."""
         flags = self.safety_layer()
-        radius = self.footprint_radius if radius is None else radius
-        cells = footprint_cells(self.maps.geometry, np.asarray(xy, dtype=np.float64).reshape(2), radius)
+        cells = footprint_cells(self.maps.geometry, np.asarray(xy, dtype=np.float64).reshape(2), self.footprint_radius)
         cells = cells[(flags[cells[:, 0], cells[:, 1]] & (LETHAL | AVOIDED)) > 0]
         return np.unique(np.ravel_multi_index((cells[:, 0], cells[:, 1]), flags.shape))
 

@@ -15,7 +15,7 @@ import pytest
 
 from terraprobe.navigation import box_offsets
 from terraprobe.rig import Footprint
-from terraprobe.safety import LETHAL, RELIEF, HazardKind
+from terraprobe.safety import RELIEF, HazardKind
 from terraprobe.testing import FakeRig, make_mission, make_services
 from terraprobe.types import Pose2D
 
@@ -174,40 +174,3 @@ def test_a_block_standing_in_water_is_relief():
     plants.mapper.map["semantic/plants"][15:26, 25:36] = 0.9
     plants.maps.invalidate()
     assert not plants.safety.safety_layer()[20, 30] & RELIEF
-
-
-@pytest.mark.parametrize("cell, refused", [
-    # cell centres from BASE (1.025, 1.025), 0.05 m a cell: the footprint (0.3 m) holds centres
-    # to 0.3 m, a tick's turn keeps 0.02 m more: to 0.32 m
-    ((22, 26), True),  # hypot(0.1, 0.3) = 0.316 m: in the drift ring
-    ((23, 26), False),  # hypot(0.15, 0.3) = 0.335 m: beyond it
-    ((20, 27), False),  # 0.35 m
-])
-def test_a_turn_on_the_spot_keeps_the_feet_clear_of_lethal_ground_by_the_drift(cell, refused):
-    """Ground a press found collapsible (lethal to the feet, not relief to the body) just outside
-    the footprint: a trot turning on the spot drifts, so the guard refuses a tick's turn with such
-    ground within TURN_DRIFT_M (0.02 m) beyond the footprint, both ways. A step, turning or not,
-    is the step tests' to judge, not the drift rule's."""
-    s = _services(relief_cell=(0, 0))
-    s.mapper.map["region"][cell] = 1
-    s.mapper.map["collapsibility"][cell] = 1.0
-    s.mapper.map["traversability"][cell] = 0.0  # T = 1 - C (paper Algorithm 1)
-    s.maps.invalidate()
-    assert s.safety.safety_layer()[cell] & LETHAL and not s.safety.safety_layer()[cell] & RELIEF
-    assert s.safety.body_problem(BASE, 0.0, 0.8, 0.2) is None
-    for rate in (0.8, -0.8):
-        forward, yaw_rate, why = s.safety.guard(BASE, 0.0, rate, 0.2)
-        if refused:
-            assert (forward, yaw_rate) == (0.0, 0.0) and why.kind is HazardKind.LETHAL
-            assert "drift the feet onto lethal ground" in why
-        else:
-            assert (forward, yaw_rate, why) == (0.0, rate, None)
-    assert s.safety.guard(BASE, 0.2, 0.8, 0.2) == (0.2, 0.8, None)
-
-
-def test_unseen_ground_beside_the_feet_does_not_hold_a_turn():
-    """Unobserved cells in the drift ring: a turn is how the camera comes to see them."""
-    s = _services(relief_cell=(0, 0))
-    s.mapper.observed[22, 26] = False
-    s.maps.invalidate()
-    assert s.safety.guard(BASE, 0.0, 0.8, 0.2) == (0.0, 0.8, None)

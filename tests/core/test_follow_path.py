@@ -14,7 +14,6 @@ import math
 
 import numpy as np
 import py_trees
-import pytest
 
 from terraprobe.behaviours.motion import CLOSE_LOOKAHEAD_M, FollowParams, PathDriver, scattered, step_poses
 from terraprobe.testing import FakeRig, make_mission, make_services
@@ -54,44 +53,18 @@ def test_the_premise():
 
 def test_a_step_that_cuts_the_bend_gives_way_to_following_the_path_closely():
     """The 0.15 m carrot, (1.0, 0.85), lies at bearing -pi/2: 0.644 rad off the heading, more
-    than pure pursuit's 0.6 rad, so the robot must turn on the spot (right). The lethal cell lies
-    within the drift ring of the turn (its centre (1.325, 0.925) is 0.316 m from the robot's
-    cell's, beyond the 0.3 m footprint, within 0.32 m): the robot first steps straight back, away
-    from it, at a third of its 0.4 m/s; then turns, walks the path's south leg and round the
-    bend, every step's footprint safe, instead of standing before the refused step."""
+    than pure pursuit's 0.6 rad, so the robot first turns on the spot (right), then walks the
+    path's south leg and round the bend, every step's footprint safe, instead of standing
+    before the refused step."""
     services, heading = _setup()
     driver = PathDriver(Follower(services), FollowParams())
     rig = services.rig
     status, message = driver.step(PATH)
     assert status == py_trees.common.Status.RUNNING, message
-    assert rig.command == pytest.approx((-0.4 / 3, 0.0)) and "stepping clear to turn" in message
-    turned = False
+    forward, yaw_rate = rig.command
+    assert forward == 0.0 and yaw_rate < 0.0
     for _ in range(30):
         driver.step(PATH)
         rig.step(DT)
         assert services.safety.footprint_problem(rig.pose.xy) is None, rig.pose
-        turned |= rig.command[0] == 0.0 and rig.command[1] < 0.0
-    assert turned  # on the spot, to the right
     assert rig.pose.x > 1.3 and abs(rig.pose.y - 0.6) < 0.1  # round the bend, on the east leg
-
-
-def test_with_no_safe_step_clear_it_stops_with_the_reason():
-    """The same, with the ground the step back would put the footprint on unsafe (every
-    footprint centred west of x = 0.99 m, as if unseen): the driver stands and says why (the
-    tree's recoveries take it from there)."""
-    services, heading = _setup()
-    safety = services.safety
-    real = safety.path_problem
-    from terraprobe.safety import Hazard, HazardKind
-
-    def west_unsafe(points, radius=None):
-        points = np.asarray(points, dtype=float).reshape(-1, 2)
-        west = np.flatnonzero(points[:, 0] < 0.99)
-        return (int(west[0]), Hazard(HazardKind.UNSEEN)) if len(west) else real(points, radius)
-
-    safety.path_problem = west_unsafe
-    driver = PathDriver(Follower(services), FollowParams())
-    status, message = driver.step(PATH)
-    assert status == py_trees.common.Status.FAILURE
-    assert "a turn on the spot would drift the feet onto lethal ground" in message
-    assert services.rig.command == (0.0, 0.0)

@@ -330,7 +330,7 @@ def test_where_the_trail_asks_for_a_turn_the_body_cannot_take_it_backs_straight_
 def test_the_straight_step_back_is_refused_onto_ground_not_known_safe():
     """The same, with the ground 0.15 m or more north of the trail never seen: the straight step
     (to y -0.085 at most) puts the footprint's 0.3 m rim over it, and the back-up stops as it
-    did before, with the turn's reason."""
+    did before, with the body's reason."""
     rig, services = _walked_in_and_turned()
     i0 = services.mapper.geometry.world_to_cell(np.array([[0.0, 0.15]]))[0][1]
     services.mapper.map["observed"][:, i0:] = False
