@@ -150,7 +150,8 @@ class LearnedSegmenter(Segmenter):
         if model.in_channels != len(inputs) or model.n_classes != len(self.model_classes):
             raise SegmenterError(self.name, "loading weights", f"{str(path)!r}: inputs/classes do not match the network's")
         # channels-last: oneDNN's convolutions run about 1.7x faster on a (1, 6, 120, 160) input
-        # in that layout than in torch's default one on one CPU thread (same outputs to 1e-6)
+        # in that layout than in torch's default one on one CPU thread (the same logits to 1e-4
+        # of their scale: test_learned.py)
         self._model = _net.fuse_bn(model).eval().to(memory_format=torch.channels_last)
         size = p.size if p.size is not None else ckpt.get("size")
         self.size = (int(size[0]), int(size[1])) if size is not None else None

@@ -218,8 +218,8 @@ def _integrate(mapper: Any, segmenter: Any, tf: TfBuffer, topics: BagTopics, slo
     from terraprobe.types import Segmentation
 
     t = _stamp(slot.rgb)
-    rate = rate_slot(segmenter, t)  # a segmenter with a rate gets the frames Perceive gives it
-    if rate is not None and rate == stats["last_slot"]:
+    in_slot = rate_slot(segmenter, t)  # a segmenter with a rate gets the frames Perceive gives it
+    if in_slot is not None and in_slot == stats["last_slot"]:
         stats["frames_left_out"] += 1
         return
     try:
@@ -232,7 +232,7 @@ def _integrate(mapper: Any, segmenter: Any, tf: TfBuffer, topics: BagTopics, slo
     if not isinstance(seg, Segmentation) or seg.labels.shape != frame.depth.shape:
         raise OfflineMapError(f"the segmenter returned {type(seg).__name__} (expected a Segmentation of shape {frame.depth.shape})")
     mapper.integrate(frame, seg)
-    stats["last_slot"] = rate
+    stats["last_slot"] = in_slot
     stats["frames"] += 1
     stats["last_t"] = max(stats["last_t"], t)
 
