@@ -9,7 +9,14 @@ torque limit that makes the tip push at most ``press_factor * f_hard`` (N) (less
 lift the robot's far feet, see :func:`tipping_limit`). On rigid ground the motor stalls at that
 limit; on soft ground it reaches the travel at ``F = k * travel``; on a crust the tile breaks;
 over a pit the tip finds nothing down to ``OVERTRAVEL`` below the ground the feet stand on.
-``HOLDING``: the pose is held; ``hold_done`` turns true after ``hold_time`` (s). The caller
+``HOLDING``: the joint makes up what the tip lacks of ``PRESS_TRAVEL`` below its height at contact
+in the world frame (the rig's ``travel``, from the tip's pose) and holds it there: a stance on soft
+ground gives way as the press unloads the feet nearest the tip and the trunk rises, so the joint's
+travel alone left the tip short and read soft ground from a soft stance about 0.25 softer than
+from hard ground (C 0.68-0.74 against 0.45-0.40 in ``tests/sim/test_probe.py``'s stance test
+before this rule). Made up in the hold, where the motion is slow, not while pressing, where the
+ground's damping (400 N s/m at the tip's 0.3 m/s: 120 N) lifts the trunk for a moment and
+chasing it overshoots the depth. ``hold_done`` turns true after ``hold_time`` (s). The caller
 reads the force and calls ``retract``: ``RETRACTING`` -> ``STOWED``.
 A target outside the reach band (or that the stage cannot reach) gives ``FAULT``.
 """
@@ -123,10 +130,12 @@ class ProbeArmFSM:
 
     # --- the tick ----------------------------------------------------------------------------
     def tick(self, now: float, q: tuple[float, float, float], qd_pitch: float, force: float,
-             geometry, lean_done: bool, tipping: float) -> None:
+             geometry, lean_done: bool, tipping: float, travel: float | None = None) -> None:
         """``q``: measured (yaw, pitch, ext); ``geometry``: (bearing rad in the trunk frame,
         horizontal distance from the shoulder m, shoulder height above the feet's ground m,
-        the trunk's downward tilt along the bearing rad)."""
+        the trunk's downward tilt along the bearing rad); ``travel``: how far (m) the tip has
+        gone down past its first contact in the world frame (None: not known, the joint's own
+        travel stands for it)."""
         ph = self.phase
         if ph is ArmPhase.AIMING:
             bearing, dist, height, tilt = geometry
@@ -169,6 +178,8 @@ class ProbeArmFSM:
                 self.phase = ArmPhase.HOLDING
                 self._t0 = now
         elif ph is ArmPhase.HOLDING:
+            if self._contact_t is not None:
+                self._follow_depth(q[1], travel)
             if self.hold_start is None and now - self._t0 >= self.hold_time:
                 self.hold_start = now
                 self.detail = "hold complete"
@@ -177,6 +188,16 @@ class ProbeArmFSM:
             if lean_done and err[0] < 0.03 and err[1] < 0.03 and err[2] < 0.005:
                 self.phase = ArmPhase.STOWED
                 self.detail = ""
+
+    def _follow_depth(self, pitch: float, travel: float | None) -> None:
+        """Turn the pitch target on by what the tip still lacks of ``PRESS_TRAVEL`` (m) below
+        its contact height (``travel``, m, world frame): the trunk rises as the stance gives way,
+        and the joint must make it up. Never back: a tip past the depth (a crust that broke)
+        stays where the press took it."""
+        if travel is None or not math.isfinite(travel) or travel >= PRESS_TRAVEL:
+            return
+        want = pitch + (PRESS_TRAVEL - travel) / max(self._dist, 0.1)
+        self.cmd.pitch = min(max(self.cmd.pitch, want), self._theta_end)
 
 
 def _wrap(a: float) -> float:

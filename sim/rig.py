@@ -336,13 +336,12 @@ class PybulletRig(Rig):
             if lean_done:
                 com = self._com()
                 tipping = tipping_limit(self.mass, com, np.array([t[:2] for t in toes]), np.array([tx, ty]))
-        arm.tick(self._t, q, qd_pitch, self._tip_force, geometry, lean_done, tipping)
+        travel = None if self._contact_z is None else self._tip_travel(float(self._tip_position()[2]))
+        arm.tick(self._t, q, qd_pitch, self._tip_force, geometry, lean_done, tipping, travel)
         if arm.phase is ArmPhase.AIMING or not arm.contact:
             self._contact_z = None
         elif self._contact_z is None:  # this control tick met the ground
-            ls = p.getLinkState(rid, self._tip, computeForwardKinematics=1, physicsClientId=c)
-            R = np.asarray(p.getMatrixFromQuaternion(ls[5])).reshape(3, 3)
-            self._contact_z = float(ls[4][2] + R[2, 0] * ARM_BASE_LEN)
+            self._contact_z = float(self._tip_position()[2])
         if arm.phase is ArmPhase.RETRACTING or arm.phase is ArmPhase.STOWED:
             self._shift_goal = np.zeros(2)
         self._apply_arm()
@@ -463,11 +462,14 @@ class PybulletRig(Rig):
         self._shift_goal = np.zeros(2)
         self._apply_arm()
 
+    def _tip_position(self) -> np.ndarray:
+        """The tip's centre in the world frame (m): the arm's kinematics from the base's pose."""
+        ls = self._p.getLinkState(self._rid, self._tip, computeForwardKinematics=1, physicsClientId=self._cid)
+        R = np.asarray(self._p.getMatrixFromQuaternion(ls[5])).reshape(3, 3)
+        return np.asarray(ls[4]) + R[:, 0] * ARM_BASE_LEN
+
     def arm_status(self) -> ArmStatus:
-        p = self._p
-        ls = p.getLinkState(self._rid, self._tip, computeForwardKinematics=1, physicsClientId=self._cid)
-        R = np.asarray(p.getMatrixFromQuaternion(ls[5])).reshape(3, 3)
-        tip = np.asarray(ls[4]) + R[:, 0] * ARM_BASE_LEN
+        tip = self._tip_position()
         return ArmStatus(self._arm.phase, (float(tip[0]), float(tip[1]), float(tip[2])), self._arm.detail,
                          self._tip_travel(float(tip[2])))
 

@@ -47,6 +47,23 @@ def test_material_override_changes_reading():
     assert 0.0 <= collapsibility(f) < 0.35  # default soft (2000 N/m) reads ~0.4
 
 
+def test_a_stance_on_soft_ground_reads_the_same_soft_ground_alike():
+    # F = k * travel = 2000 N/m * 0.03 m = 60 N: C = 0.4 whatever the feet stand on (less the
+    # ~2 mm the tip goes in before its force passes the contact threshold: C ~ 0.36). The press
+    # unloads the feet nearest the tip; on soft ground they rise and the trunk with them, and
+    # the joint's travel alone left the tip ~1.3 cm short: C 0.68-0.74 from the soft stance.
+    readings = {}
+    for stance, box in (("hard", [0.3, -1.5, 2.5, 1.5]), ("soft", [-1.0, -1.5, 2.5, 1.5])):
+        m = mission(patches=[{"name": "p", "area": {"box": box}, "ground": "soft", "cover": "plants"}])
+        rig = make_rig(m, seed=1)
+        readings[stance] = [collapsibility(probe(rig, pt)[0]) for pt in POINTS]
+        assert rig.fall() is None
+        rig.close()
+    for stance, cs in readings.items():
+        assert all(0.3 <= c <= 0.45 for c in cs), (stance, cs)
+    assert max(abs(a - b) for a, b in zip(readings["hard"], readings["soft"])) < 0.08, readings
+
+
 def test_out_of_reach_faults_and_reach_honours_mission():
     from terraprobe.rig import ArmPhase
 
