@@ -10,7 +10,9 @@ lift the robot's far feet, see :func:`tipping_limit`). On rigid ground the motor
 limit; on soft ground it reaches the travel at ``F = k * travel``; on a crust the tile breaks;
 over a pit the tip finds nothing down to ``OVERTRAVEL`` below the ground the feet stand on.
 ``HOLDING``: the joint makes up what the tip lacks of ``PRESS_TRAVEL`` below its height at contact
-in the world frame (the rig's ``travel``, from the tip's pose) and holds it there: a stance on soft
+in the world frame (the rig's ``travel``, from the tip's pose) and holds it there, where the press
+reached its travel (ground that yields; a stalled motor, rigid ground at the force cap, holds its
+pose: following there only moves the cap's balance and the held force drifts): a stance on soft
 ground gives way as the press unloads the feet nearest the tip and the trunk rises, so the joint's
 travel alone left the tip short and read soft ground from a soft stance about 0.25 softer than
 from hard ground (C 0.68-0.74 against 0.45-0.40 in ``tests/sim/test_probe.py``'s stance test
@@ -91,6 +93,7 @@ class ProbeArmFSM:
         self._len = base_len
         self._dist = 0.0
         self.hold_start: float | None = None
+        self._reached = False
         self.press_force_limit = 0.0  # N, what the motor limit lets the tip push
 
     # --- requests --------------------------------------------------------------------------
@@ -99,6 +102,7 @@ class ProbeArmFSM:
         self.target = (float(target[0]), float(target[1]))
         self._contact_t = None
         self.hold_start = None
+        self._reached = False  # whether the press reached its travel (the ground yielded)
         if not (lo - 0.02 <= base_dist <= hi + 0.02):
             self.phase = ArmPhase.FAULT
             self.detail = (f"target {base_dist:.2f} m from the base is out of reach "
@@ -170,6 +174,7 @@ class ProbeArmFSM:
                 reached = abs(q[1] - self.cmd.pitch) < 0.003
                 stalled = now - self._contact_t > SETTLE and abs(qd_pitch) < 0.05
                 done = reached or stalled or now - self._contact_t > 1.0
+                self._reached = reached
             else:
                 done = q[1] >= self._theta_end - 0.01 or (now - self._t0 > 0.5 and abs(qd_pitch) < 0.02)
                 if done:
@@ -178,7 +183,7 @@ class ProbeArmFSM:
                 self.phase = ArmPhase.HOLDING
                 self._t0 = now
         elif ph is ArmPhase.HOLDING:
-            if self._contact_t is not None:
+            if self._reached:
                 self._follow_depth(q[1], travel)
             if self.hold_start is None and now - self._t0 >= self.hold_time:
                 self.hold_start = now

@@ -104,8 +104,10 @@ def test_a_robot_stalled_beside_unseen_ground_backs_up_and_goes_on(mission_runs)
     """Before the progress checker this mission stood 0.4 m from ground its camera never saw
     until the 120 s limit (``timeout``); now it backs up, sees it, and walks round. (With
     follow-path's close lookahead it does not stall there at all: it is turned off here, so the
-    stall and the recovery are what is tested.)"""
-    run = mission_runs(str(HERE / "unseen-beside-the-feet.yaml"), _without_close_following())
+    stall and the recovery are what is tested. Whether it stalls turns on the trot's and the
+    presses' timing: at seed 0 it does, as at 4 and 6 of seeds 0-6; at the mission's own 3 it
+    has not since the arm holds the tip's depth in the world frame.)"""
+    run = mission_runs(str(HERE / "unseen-beside-the-feet.yaml"), _without_close_following(), "seed=0")
     report = run.report
     assert report["outcome"] == "reached", report["reason"]
     assert report["falls"] == [] and "puddle" not in report["regions_entered"]
@@ -116,7 +118,8 @@ def test_a_robot_stalled_beside_unseen_ground_backs_up_and_goes_on(mission_runs)
 def test_with_no_recovery_a_stall_ends_stuck_with_its_reason(mission_runs):
     """The honest ending: the first stall, with no recovery allowed, ends ``stuck`` (15 s
     after the robot stopped making progress), not ``timeout`` at 120 s."""
-    run = mission_runs(str(HERE / "unseen-beside-the-feet.yaml"), _without_close_following(_with_recoveries(0)))
+    run = mission_runs(str(HERE / "unseen-beside-the-feet.yaml"), _without_close_following(_with_recoveries(0)),
+                       "seed=0")  # a seed that stalls, as in the test above
     report = run.report
     assert report["outcome"] == "stuck"
     assert report["reason"].startswith("moved less than 0.5 m in 15 s at (")
