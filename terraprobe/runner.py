@@ -228,7 +228,8 @@ class MissionRunner:
 
     def _log_robot(self) -> None:
         state = self.rig.state()
-        self.recorder.log_robot((state.pose.x, state.pose.y, state.z, state.pose.yaw), np.asarray(self.trajectory),
+        # the list itself: a recorder converts it only when it logs it (throttled)
+        self.recorder.log_robot((state.pose.x, state.pose.y, state.z, state.pose.yaw), self.trajectory,
                                 roll_pitch=(state.roll, state.pitch))
         self.recorder.log_tip(self.rig.arm_status().tip)
 

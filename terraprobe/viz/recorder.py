@@ -19,7 +19,7 @@ Entities (map frame, z up, metres; timelines ``sim_time`` (s, mission clock) and
 ``world/map``             GridMap: the traversability picture laid on the ground plane
 ``world/terrain``         Points3D: the elevation map as coloured points (down-sampled)
 ``world/robot``           Transform3D (x, y, z, yaw) + Boxes3D of the trunk
-``world/trajectory``      LineStrips3D of the robot's positions
+``world/trajectory``      LineStrips3D of the robot's positions (throttled like the maps, and at close)
 ``world/path``            LineStrips3D of the planned path
 ``world/probes``          Points3D of every probe so far, coloured and labelled by C
 ``world/probe_tip``       Points3D, the probe tip
@@ -31,8 +31,9 @@ Entities (map frame, z up, metres; timelines ``sim_time`` (s, mission clock) and
 
 Keeping it cheap: maps are sampled down to at most ``map_max_cells`` cells (optionally cropped
 to a region of interest) and, like camera frames, are throttled on the mission clock
-(``map_period_s``, ``frame_period_s``; pass ``force=True`` to log anyway). :class:`Every` is the
-same throttle for a caller's own use.
+(``map_period_s``, ``frame_period_s``; pass ``force=True`` to log anyway); the trajectory's line
+(``trajectory_period_s``) too, and once more when the recording closes, whole; the tree's text only
+when it changed. :class:`Every` is the same throttle for a caller's own use.
 """
 
 from __future__ import annotations
@@ -214,7 +215,8 @@ class RerunRecorder:
     """Writes a rerun recording to ``path`` (a ``.rrd`` file); see the module docstring.
 
     ``frame_period_s`` / ``map_period_s``: least mission-clock time (s) between two logged camera
-    frames / map sets (0 = every call). ``map_max_cells``: maps are strided down to at most this
+    frames / map sets (0 = every call); ``trajectory_period_s`` the same for the trajectory's
+    line (the robot's pose itself is logged at every call). ``map_max_cells``: maps are strided down to at most this
     many cells (50 000: the paper mission's 16 m x 10 m map at 0.1 m; logging every 0.05 m
     cell each second slows a recorded mission down), unless a call gives its own
     ``max_cells`` (the runner logs the final maps at full resolution). ``jpeg_quality``: RGB
@@ -233,6 +235,7 @@ class RerunRecorder:
         recording_id: str | None = None,
         frame_period_s: float = 0.5,
         map_period_s: float = 1.0,
+        trajectory_period_s: float = 1.0,
         map_max_cells: int = 50_000,
         terrain_max_points: int = 40_000,
         trajectory_max_points: int = 5_000,
@@ -250,6 +253,10 @@ class RerunRecorder:
             self._stream.send_recording_name(recording_name)
         self._frame_every = Every(frame_period_s)
         self._map_every = Every(map_period_s)
+        self._trajectory_every = Every(trajectory_period_s)
+        self._trajectory: Any = None  # the last trajectory handed in, and its length when logged
+        self._trajectory_logged = -1
+        self._tree_text: str | None = None
         self.map_max_cells = int(map_max_cells)
         self.terrain_max_points = int(terrain_max_points)
         self.trajectory_max_points = int(trajectory_max_points)
@@ -388,9 +395,20 @@ class RerunRecorder:
         s.log("world/robot", rr.Transform3D(
             translation=[x, y, z], rotation_axis_angle=rr.RotationAxisAngle(axis=[0, 0, 1], radians=yaw)))
         if trajectory is not None:
-            pts = _thin(_lift(_xy(trajectory), 0.02), self.trajectory_max_points)
-            if len(pts) >= 2:
-                s.log("world/trajectory", rr.LineStrips3D([pts], colors=[(20, 60, 255)], radii=0.02))
+            self._trajectory = trajectory
+            if self._trajectory_every(self._sim_time):
+                self._log_trajectory()
+
+    def _log_trajectory(self) -> None:
+        """The last trajectory handed to :meth:`log_robot` as a line (thinned to
+        ``trajectory_max_points``), unless it was logged at this length already."""
+        n = len(self._trajectory)
+        if n == self._trajectory_logged:
+            return
+        self._trajectory_logged = n
+        pts = _thin(_lift(_xy(self._trajectory), 0.02), self.trajectory_max_points)
+        if len(pts) >= 2:
+            self._stream.log("world/trajectory", self._rr.LineStrips3D([pts], colors=[(20, 60, 255)], radii=0.02))
 
     def log_tip(self, tip_xyz: Sequence[float]) -> None:
         if self._closed:
@@ -438,8 +456,11 @@ class RerunRecorder:
     def log_tree(self, text: str, status: str) -> None:
         if self._closed:
             return
-        self._stream.log("tree/status", self._rr.TextDocument(
-            f"status: {status}\n\n{text}", media_type=self._rr.MediaType.TEXT))
+        text = f"status: {status}\n\n{text}"
+        if text == self._tree_text:
+            return
+        self._tree_text = text
+        self._stream.log("tree/status", self._rr.TextDocument(text, media_type=self._rr.MediaType.TEXT))
 
     def log_event(self, text: str, level: str = "INFO") -> None:
         if self._closed:
@@ -456,6 +477,8 @@ class RerunRecorder:
         logging methods do nothing."""
         if self._closed:
             return
+        if self._trajectory is not None:
+            self._log_trajectory()  # whole, whatever the throttle left out
         self._closed = True
         self._stream.flush()
         self._stream.disconnect()

@@ -157,3 +157,39 @@ def test_maps_are_strided_to_the_cell_budget_unless_a_call_gives_its_own(tmp_pat
     rec.log_maps(m, 0.2, force=True, max_cells=10_000)  # in full
     rec.close()
     assert live == {(20, 30)} and set(sizes) == {(80, 120)}  # pictures are y-up: (ny, nx)
+
+
+def test_the_trajectory_is_throttled_and_logged_whole_at_close_and_the_tree_when_it_changes(tmp_path):
+    pytest.importorskip("rerun")
+    from terraprobe.viz import RerunRecorder
+
+    rec = RerunRecorder(tmp_path / "t.rrd", trajectory_period_s=1.0, blueprint=False)
+    strips: list[int] = []
+    texts: list[str] = []
+
+    class Spy:  # the rerun module, noting every trajectory line and tree text the recorder makes
+        def __init__(self, rr):
+            self._rr = rr
+
+        def __getattr__(self, name):
+            return getattr(self._rr, name)
+
+        def LineStrips3D(self, lines, *args, **kwargs):
+            strips.append(len(lines[0]))
+            return self._rr.LineStrips3D(lines, *args, **kwargs)
+
+        def TextDocument(self, text, *args, **kwargs):
+            texts.append(text)
+            return self._rr.TextDocument(text, *args, **kwargs)
+
+    rec._rr = Spy(rec._rr)
+    trail: list[tuple[float, float]] = []
+    for tick in range(12):  # 0.0 .. 2.2 s
+        rec.set_time(0.2 * tick, tick)
+        trail.append((0.1 * tick, 0.0))
+        rec.log_robot((0.1 * tick, 0.0, 0.45, 0.0), trail)
+        rec.log_tree("--> perceive" if tick < 6 else "--> follow-path", "RUNNING")
+    rec.close()
+    # due at 0.0 s (one point: no line), 1.0 s (6 points), 2.0 s (11), then whole at close (12)
+    assert strips == [6, 11, 12]
+    assert texts == ["status: RUNNING\n\n--> perceive", "status: RUNNING\n\n--> follow-path"]
