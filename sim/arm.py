@@ -14,11 +14,10 @@ in the world frame (the rig's ``travel``, from the tip's pose) and holds it ther
 reached its travel (ground that yields; a stalled motor, rigid ground at the force cap, holds its
 pose: following there only moves the cap's balance and the held force drifts): a stance on soft
 ground gives way as the press unloads the feet nearest the tip and the trunk rises, so the joint's
-travel alone left the tip short and read soft ground from a soft stance about 0.25 softer than
-from hard ground (C 0.68-0.74 against 0.45-0.40 in ``tests/sim/test_probe.py``'s stance test
-before this rule). Made up in the hold, where the motion is slow, not while pressing, where the
-ground's damping (400 N s/m at the tip's 0.3 m/s: 120 N) lifts the trunk for a moment and
-chasing it overshoots the depth. ``hold_done`` turns true after ``hold_time`` (s). The caller
+travel alone leaves the tip short of the depth and reads the ground softer than it is (the same
+soft ground must read alike from any stance: ``tests/sim/test_probe.py``). Made up in the hold,
+where the motion is slow, not while pressing, where the ground's damping (400 N s/m at the tip's
+0.3 m/s: 120 N) lifts the trunk for a moment and chasing it overshoots the depth. ``hold_done`` turns true after ``hold_time`` (s). The caller
 reads the force and calls ``retract``: ``RETRACTING`` -> ``STOWED``.
 A target outside the reach band (or that the stage cannot reach) gives ``FAULT``.
 """

@@ -114,7 +114,8 @@ class Recorder(Protocol):
     def log_robot(self, pose_xyz_yaw: Sequence[float], trajectory: Any = None, *,
                   roll_pitch: Sequence[float] = (0.0, 0.0)) -> None:
         """Robot pose (x, y, z m; yaw rad; roll and pitch rad) and the (N, 2+) trajectory so
-        far (m)."""
+        far (m: an array, or a list of points the caller goes on appending to; a recorder
+        may keep it and log it later, whole)."""
 
     def log_tip(self, tip_xyz: Sequence[float]) -> None:
         """The probe tip's position in the map frame (m), after :meth:`log_robot`."""
