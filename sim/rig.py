@@ -336,7 +336,9 @@ class PybulletRig(Rig):
             if lean_done:
                 com = self._com()
                 tipping = tipping_limit(self.mass, com, np.array([t[:2] for t in toes]), np.array([tx, ty]))
-        travel = None if self._contact_z is None else self._tip_travel(float(self._tip_position()[2]))
+        # the hold follows the tip's depth (ProbeArmFSM); no other phase reads it
+        travel = (self._tip_travel(float(self._tip_position()[2]))
+                  if arm.phase is ArmPhase.HOLDING and self._contact_z is not None else None)
         arm.tick(self._t, q, qd_pitch, self._tip_force, geometry, lean_done, tipping, travel)
         if arm.phase is ArmPhase.AIMING or not arm.contact:
             self._contact_z = None

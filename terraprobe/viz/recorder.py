@@ -255,8 +255,8 @@ class RerunRecorder:
         self._frame_every = Every(frame_period_s)
         self._map_every = Every(map_period_s)
         self._trajectory_every = Every(trajectory_period_s)
-        self._trajectory: Any = None  # the last trajectory handed in, and its length when logged
-        self._trajectory_logged = -1
+        self._trajectory: Any = None  # the last trajectory handed in
+        self._trajectory_logged: tuple[int, int] | None = None  # (id, length) of the one last logged
         self._tree_text: str | None = None
         self.map_max_cells = int(map_max_cells)
         self.terrain_max_points = int(terrain_max_points)
@@ -402,11 +402,11 @@ class RerunRecorder:
 
     def _log_trajectory(self) -> None:
         """The last trajectory handed to :meth:`log_robot` as a line (thinned to
-        ``trajectory_max_points``), unless it was logged at this length already."""
-        n = len(self._trajectory)
-        if n == self._trajectory_logged:
+        ``trajectory_max_points``), unless that same list was logged at this length already."""
+        key = (id(self._trajectory), len(self._trajectory))
+        if key == self._trajectory_logged:
             return
-        self._trajectory_logged = n
+        self._trajectory_logged = key
         pts = _thin(_lift(_xy(self._trajectory), 0.02), self.trajectory_max_points)
         if len(pts) >= 2:
             self._stream.log("world/trajectory", self._rr.LineStrips3D([pts], colors=[(20, 60, 255)], radii=0.02))
